@@ -1,0 +1,122 @@
+//! `tnt eval`: TrackEval-exact scoring of MOTChallenge tracker results.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use tnt_mot::{Benchmark, EvalOptions, FrameSel, Numbering};
+
+use crate::report::{self, Format};
+
+/// Arguments of `tnt eval`.
+#[derive(Args, Debug)]
+#[command(after_help = "\
+Examples:
+  tnt eval --gt ../shared/data/MOT17/train --tracker out/mytracker --frames second-half
+  tnt eval --gt ../shared/data/MOT15/train/PETS09-S2L1 --tracker out/a --tracker out/b --format json
+
+Tracker folders hold <SEQ>.txt (or TrackEval's <SEQ> under data/). With --frames first-half,
+second-half or A..B, each tracker file may use the original frame numbers or be renumbered from 1;
+--tracker-numbering auto (the default) reads a file as renumbered when all its frames fit the
+selection's length and some frame lies before the selection's first frame.")]
+pub struct EvalArgs {
+    /// Ground truth: a benchmark root (e.g. MOT17/train) or one sequence folder.
+    #[arg(long)]
+    pub gt: PathBuf,
+    /// A tracker result folder with <SEQ>.txt per sequence; repeat to score several at once.
+    #[arg(long, required = true, num_args = 1..)]
+    pub tracker: Vec<PathBuf>,
+    /// Benchmark rules: MOT17 (also MOT16), MOT20 or MOT15 [default: from the gt layout].
+    #[arg(long, value_parser = parse_benchmark)]
+    pub benchmark: Option<Benchmark>,
+    /// Only these sequences, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub seqs: Option<Vec<String>>,
+    /// Only the sequences a TrackEval seqmap file lists.
+    #[arg(long, conflicts_with = "seqs")]
+    pub seqmap: Option<PathBuf>,
+    /// Frames to score: all, first-half, second-half, or A..B (inclusive).
+    #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
+    pub frames: FrameSel,
+    /// Frame numbering of tracker files when --frames selects part of a sequence.
+    #[arg(long, value_enum, default_value_t = NumberingArg::Auto)]
+    pub tracker_numbering: NumberingArg,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// Also output per-alpha HOTA values (HOTA___5 .. HOTA___95) in JSON and CSV.
+    #[arg(long)]
+    pub per_alpha: bool,
+    /// Write the output to this file (atomically) instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// CLI spelling of [`Numbering`].
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum NumberingArg {
+    /// Decide per file.
+    Auto,
+    /// Frames numbered as in the whole sequence.
+    Original,
+    /// Frames renumbered from 1 at the selection's first frame.
+    FromOne,
+}
+
+fn parse_benchmark(s: &str) -> Result<Benchmark, String> {
+    Benchmark::parse(s).ok_or_else(|| format!("`{s}`: expected MOT15, MOT16, MOT17 or MOT20"))
+}
+
+/// Runs `tnt eval`.
+pub fn run(a: EvalArgs) -> Result<()> {
+    let only = match (&a.seqs, &a.seqmap) {
+        (Some(s), _) => Some(s.clone()),
+        (None, Some(m)) => Some(tnt_mot::read_seqmap(m)?),
+        _ => None,
+    };
+    let seqs = tnt_mot::discover(&a.gt, only.as_deref()).context("finding ground-truth sequences")?;
+    for t in &a.tracker {
+        if !t.is_dir() {
+            bail!("{}: tracker folder not found", t.display());
+        }
+    }
+    tracing::info!(sequences = seqs.len(), trackers = a.tracker.len(), "evaluating");
+    let gts = tnt_mot::eval::load_all_gt(&seqs)?;
+    let opts = EvalOptions {
+        benchmark: a.benchmark,
+        frames: a.frames,
+        numbering: match a.tracker_numbering {
+            NumberingArg::Auto => Numbering::Auto,
+            NumberingArg::Original => Numbering::Original,
+            NumberingArg::FromOne => Numbering::FromOne,
+        },
+    };
+    let jobs = (gts.len() * a.tracker.len()) as u64;
+    let bar = if jobs >= 8 && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = ProgressBar::new(jobs);
+        b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} sequences scored").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let results = tnt_mot::evaluate(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    for r in &results {
+        for s in &r.sequences {
+            if s.numbering == Numbering::FromOne {
+                tracing::info!(tracker = %r.tracker, seq = %s.name, "tracker file read as renumbered from 1");
+            }
+        }
+    }
+    let text = match a.format {
+        Format::Table => report::to_table(&results),
+        Format::Json => report::to_json(&results, a.per_alpha),
+        Format::Csv => report::to_csv(&results, a.per_alpha),
+    };
+    match a.out {
+        Some(p) => tnt_mot::records::write_atomic(&p, text.as_bytes())?,
+        None => print!("{text}"),
+    }
+    Ok(())
+}

@@ -1,0 +1,60 @@
+//! `tnt`: the TrackletNet multi-object tracker's command line.
+
+mod cmd_bench;
+mod cmd_eval;
+mod report;
+
+use clap::{Parser, Subcommand};
+
+/// TrackletNet Tracker: multi-object tracking with MOTChallenge files in and out.
+#[derive(Parser)]
+#[command(name = "tnt", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    /// More log output (-v info, -vv debug); logs go to stderr.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Score tracker results against ground truth with HOTA, CLEAR MOT and Identity (TrackEval-exact).
+    Eval(cmd_eval::EvalArgs),
+    /// Benchmark programs that print their timings.
+    #[command(subcommand)]
+    Bench(cmd_bench::BenchCmd),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_env("TNT_LOG").unwrap_or_else(|_| level.into()),
+        )
+        .with_writer(std::io::stderr)
+        .without_time()
+        .init();
+    if let Some(n) = cli.threads {
+        let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
+    }
+    let result = match cli.cmd {
+        Cmd::Eval(a) => cmd_eval::run(a),
+        Cmd::Bench(b) => cmd_bench::run(b),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

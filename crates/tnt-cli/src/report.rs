@@ -1,0 +1,171 @@
+//! Rendering evaluation results as a TrackEval-style table, JSON or CSV.
+
+use std::fmt::Write as _;
+
+use serde_json::{json, Map, Value as Json};
+use tnt_mot::{Metrics, TrackerResult, Value};
+
+/// Output formats of `tnt eval`.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Format {
+    /// TrackEval-style summary tables (scores x100).
+    Table,
+    /// `{"sequences": {SEQ: {metric: value}}, "combined": {...}}`, ratios as fractions.
+    Json,
+    /// One row per tracker and sequence, metric names as columns, ratios as fractions.
+    Csv,
+}
+
+/// numpy/Python `'{:1.5g}'` formatting.
+pub fn g5(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v.is_finite() { "0".into() } else { format!("{v}") };
+    }
+    let e = v.abs().log10().floor() as i32;
+    if !(-4..5).contains(&e) {
+        let s = format!("{v:.4e}");
+        let (m, x) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        let x: i32 = x.parse().unwrap_or(0);
+        return format!("{m}e{}{:02}", if x < 0 { '-' } else { '+' }, x.abs());
+    }
+    let dec = (4 - e).max(0) as usize;
+    let s = format!("{v:.dec$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+fn metric_json(m: &Metrics, per_alpha: bool) -> Json {
+    let mut o = Map::new();
+    for (k, v) in m.summary() {
+        o.insert(k.to_string(), value_json(v));
+    }
+    if per_alpha {
+        for (k, v) in m.per_alpha() {
+            o.insert(k, value_json(v));
+        }
+    }
+    Json::Object(o)
+}
+
+fn value_json(v: Value) -> Json {
+    match v {
+        Value::Int(i) => json!(i),
+        Value::Float(f) => json!(f),
+    }
+}
+
+fn tracker_json(r: &TrackerResult, per_alpha: bool) -> Json {
+    let mut seqs = Map::new();
+    for s in &r.sequences {
+        seqs.insert(s.name.clone(), metric_json(&s.metrics, per_alpha));
+    }
+    json!({ "sequences": Json::Object(seqs), "combined": metric_json(&r.combined, per_alpha) })
+}
+
+/// JSON for one tracker, or `{"trackers": {NAME: ...}}` for several.
+pub fn to_json(results: &[TrackerResult], per_alpha: bool) -> String {
+    let v = if results.len() == 1 {
+        tracker_json(&results[0], per_alpha)
+    } else {
+        let mut t = Map::new();
+        for r in results {
+            t.insert(r.tracker.clone(), tracker_json(r, per_alpha));
+        }
+        json!({ "trackers": Json::Object(t) })
+    };
+    let mut s = serde_json::to_string_pretty(&v).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
+/// CSV with a header of metric names.
+pub fn to_csv(results: &[TrackerResult], per_alpha: bool) -> String {
+    let mut out = String::new();
+    let Some(first) = results.first() else { return out };
+    let mut names: Vec<String> = first.combined.summary().iter().map(|(k, _)| k.to_string()).collect();
+    if per_alpha {
+        names.extend(first.combined.per_alpha().into_iter().map(|(k, _)| k));
+    }
+    let _ = writeln!(out, "tracker,seq,{}", names.join(","));
+    for r in results {
+        let rows = r.sequences.iter().map(|s| (s.name.as_str(), &s.metrics));
+        for (name, m) in rows.chain(std::iter::once(("COMBINED", &r.combined))) {
+            let mut vals: Vec<Value> = m.summary().into_iter().map(|(_, v)| v).collect();
+            if per_alpha {
+                vals.extend(m.per_alpha().into_iter().map(|(_, v)| v));
+            }
+            let cells: Vec<String> = vals
+                .into_iter()
+                .map(|v| match v {
+                    Value::Int(i) => i.to_string(),
+                    Value::Float(f) => format!("{f}"),
+                })
+                .collect();
+            let _ = writeln!(out, "{},{},{}", r.tracker, name, cells.join(","));
+        }
+    }
+    out
+}
+
+const GROUPS: [(&str, &[&str]); 4] = [
+    (
+        "HOTA",
+        &["HOTA", "DetA", "AssA", "DetRe", "DetPr", "AssRe", "AssPr", "LocA", "OWTA", "HOTA(0)", "LocA(0)", "HOTALocA(0)"],
+    ),
+    (
+        "CLEAR",
+        &["MOTA", "MOTP", "MODA", "CLR_Re", "CLR_Pr", "MTR", "PTR", "MLR", "sMOTA", "CLR_TP", "CLR_FN", "CLR_FP", "IDSW", "MT", "PT", "ML", "Frag"],
+    ),
+    ("Identity", &["IDF1", "IDR", "IDP", "IDTP", "IDFN", "IDFP"]),
+    ("Count", &["Dets", "GT_Dets", "IDs", "GT_IDs"]),
+];
+
+/// TrackEval-style summary tables: scores x100 with 5 significant digits, counts as integers.
+pub fn to_table(results: &[TrackerResult]) -> String {
+    let mut out = String::new();
+    for r in results {
+        for (group, fields) in GROUPS {
+            let title = format!("{group}: {}-pedestrian", r.tracker);
+            let width = r.sequences.iter().map(|s| s.name.len()).max().unwrap_or(8).max(title.len()).max(12) + 1;
+            let _ = write!(out, "{title:<width$}");
+            for f in fields {
+                let _ = write!(out, "{f:<10}");
+            }
+            out.push('\n');
+            let rows = r.sequences.iter().map(|s| (s.name.as_str(), &s.metrics));
+            for (name, m) in rows.chain(std::iter::once(("COMBINED", &r.combined))) {
+                let _ = write!(out, "{name:<width$}");
+                for f in fields {
+                    let cell = match m.get(f) {
+                        Some(Value::Int(i)) => i.to_string(),
+                        Some(Value::Float(v)) => g5(100.0 * v),
+                        None => "-".into(),
+                    };
+                    let _ = write!(out, "{cell:<10}");
+                }
+                out.push('\n');
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::g5;
+
+    #[test]
+    fn python_g_format() {
+        assert_eq!(g5(45.123456), "45.123");
+        assert_eq!(g5(100.0), "100");
+        assert_eq!(g5(0.0012345678), "0.0012346");
+        assert_eq!(g5(0.0), "0");
+        assert_eq!(g5(-3.5), "-3.5");
+        assert_eq!(g5(123456.0), "1.2346e+05");
+    }
+}

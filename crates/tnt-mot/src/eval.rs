@@ -1,0 +1,230 @@
+//! Scoring trackers against ground truth: loading, frame selection, preprocessing and every metric,
+//! parallel over sequences and trackers.
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use crate::benchmark::{FrameSel, SeqDir};
+use crate::error::{MotError, Result};
+use crate::metrics::{preprocess, Benchmark, Metrics};
+use crate::records::{load_gt, load_tracks, GtLayout, GtRecord, TrackRecord};
+
+/// How frame numbers in a tracker file relate to the selected frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Numbering {
+    /// Decide per file: renumbered when every frame fits the selection's length and some frame lies
+    /// before the selection's first frame; otherwise original.
+    #[default]
+    Auto,
+    /// Frames numbered as in the full sequence.
+    Original,
+    /// Frames renumbered so that the selection's first frame is 1.
+    FromOne,
+}
+
+/// Options for an evaluation.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EvalOptions {
+    /// Preprocessing rules; `None` picks MOT15 for MOT15-layout ground truth, else MOT17.
+    pub benchmark: Option<Benchmark>,
+    /// Frames to score.
+    pub frames: FrameSel,
+    /// Tracker frame numbering.
+    pub numbering: Numbering,
+}
+
+/// Ground truth of one sequence, loaded once and shared by every tracker scored on it.
+#[derive(Debug, Clone)]
+pub struct GtSeq {
+    /// The sequence.
+    pub seq: SeqDir,
+    /// Its boxes, sorted by frame in file order.
+    pub records: Vec<GtRecord>,
+    /// The layout the file used.
+    pub layout: GtLayout,
+}
+
+impl GtSeq {
+    /// Loads `gt/gt.txt` of a sequence.
+    pub fn load(seq: &SeqDir) -> Result<GtSeq> {
+        let (records, layout) = load_gt(&seq.gt_path(), None, Some(seq.info.seq_length))?;
+        Ok(GtSeq {
+            seq: seq.clone(),
+            records,
+            layout,
+        })
+    }
+
+    /// The benchmark rules that apply, given an explicit choice or none.
+    pub fn benchmark(&self, explicit: Option<Benchmark>) -> Benchmark {
+        explicit.unwrap_or(match self.layout {
+            GtLayout::Mot15 => Benchmark::Mot15,
+            GtLayout::Mot17 => Benchmark::Mot17,
+        })
+    }
+}
+
+/// The result for one sequence.
+#[derive(Debug, Clone)]
+pub struct SeqResult {
+    /// Sequence name.
+    pub name: String,
+    /// Its metrics.
+    pub metrics: Metrics,
+    /// The numbering that was used for the tracker file.
+    pub numbering: Numbering,
+}
+
+/// The result of one tracker over a set of sequences.
+#[derive(Debug, Clone)]
+pub struct TrackerResult {
+    /// Tracker name (its folder name).
+    pub tracker: String,
+    /// Per sequence, in the order given.
+    pub sequences: Vec<SeqResult>,
+    /// All sequences combined as TrackEval combines them.
+    pub combined: Metrics,
+}
+
+/// Picks the numbering for a tracker file whose frames (original-range validated) are `frames`.
+fn decide_numbering(mode: Numbering, first: u32, last: u32, tracks: &[TrackRecord]) -> Numbering {
+    match mode {
+        Numbering::Auto => {
+            if first == 1 || tracks.is_empty() {
+                return Numbering::Original;
+            }
+            let n = last - first + 1;
+            let (lo, hi) = tracks
+                .iter()
+                .fold((u32::MAX, 0), |(lo, hi), r| (lo.min(r.frame), hi.max(r.frame)));
+            if hi <= n && lo < first {
+                Numbering::FromOne
+            } else {
+                Numbering::Original
+            }
+        }
+        m => m,
+    }
+}
+
+/// Scores one tracker file on one sequence.
+pub fn eval_sequence(gt: &GtSeq, tracker_file: &Path, opts: &EvalOptions) -> Result<SeqResult> {
+    let len = gt.seq.info.seq_length;
+    let (first, last) = opts.frames.resolve(len)?;
+    let tracks = load_tracks(tracker_file, Some(len))?;
+    eval_records(gt, &tracks, tracker_file, opts, first, last)
+}
+
+/// Scores in-memory tracker records on one sequence (frames as in `tracker_file`'s numbering).
+pub fn eval_records(
+    gt: &GtSeq,
+    tracks: &[TrackRecord],
+    tracker_file: &Path,
+    opts: &EvalOptions,
+    first: u32,
+    last: u32,
+) -> Result<SeqResult> {
+    let n = last - first + 1;
+    let numbering = decide_numbering(opts.numbering, first, last, tracks);
+    let shift = match numbering {
+        Numbering::FromOne => {
+            if let Some(r) = tracks.iter().find(|r| r.frame > n) {
+                return Err(MotError::Invalid(format!(
+                    "{}: frame {} is beyond the {n} selected frames, but the file is read as renumbered from 1 \
+                     (use --tracker-numbering original)",
+                    tracker_file.display(),
+                    r.frame
+                )));
+            }
+            0
+        }
+        _ => first - 1,
+    };
+    let trk: Vec<TrackRecord> = tracks
+        .iter()
+        .filter(|r| r.frame > shift && r.frame <= shift + n)
+        .map(|r| TrackRecord {
+            frame: r.frame - shift,
+            ..*r
+        })
+        .collect();
+    let g: Vec<GtRecord> = gt
+        .records
+        .iter()
+        .filter(|r| r.frame >= first && r.frame <= last)
+        .map(|r| GtRecord {
+            frame: r.frame - (first - 1),
+            ..*r
+        })
+        .collect();
+    let data = preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
+        MotError::Invalid(m) => MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display())),
+        e => e,
+    })?;
+    Ok(SeqResult {
+        name: gt.seq.name().to_string(),
+        metrics: Metrics::eval(&data),
+        numbering,
+    })
+}
+
+/// Where a tracker keeps its result for a sequence: `<dir>/<SEQ>.txt`, or TrackEval's `<dir>/data/<SEQ>.txt`.
+pub fn tracker_file(dir: &Path, seq: &str) -> Result<PathBuf> {
+    let direct = dir.join(format!("{seq}.txt"));
+    if direct.is_file() {
+        return Ok(direct);
+    }
+    let nested = dir.join("data").join(format!("{seq}.txt"));
+    if nested.is_file() {
+        return Ok(nested);
+    }
+    Err(MotError::Layout {
+        path: direct,
+        msg: format!("no result for sequence {seq} (expected this file)"),
+    })
+}
+
+/// Scores several trackers (result folders) on several sequences, in parallel over every
+/// (tracker, sequence) pair. `progress` is called once per finished pair.
+pub fn evaluate(
+    gts: &[GtSeq],
+    trackers: &[PathBuf],
+    opts: &EvalOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<TrackerResult>> {
+    let jobs: Vec<(usize, usize)> = (0..trackers.len())
+        .flat_map(|t| (0..gts.len()).map(move |s| (t, s)))
+        .collect();
+    let results: Vec<Result<SeqResult>> = jobs
+        .par_iter()
+        .map(|&(t, s)| {
+            let file = tracker_file(&trackers[t], gts[s].seq.name())?;
+            let r = eval_sequence(&gts[s], &file, opts);
+            progress();
+            r
+        })
+        .collect();
+    let mut it = results.into_iter();
+    let mut out = Vec::with_capacity(trackers.len());
+    for dir in trackers {
+        let sequences = (0..gts.len())
+            .map(|_| it.next().expect("one result per job"))
+            .collect::<Result<Vec<_>>>()?;
+        let all: Vec<Metrics> = sequences.iter().map(|s| s.metrics.clone()).collect();
+        out.push(TrackerResult {
+            tracker: dir
+                .file_name()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| dir.display().to_string()),
+            combined: Metrics::combine(&all),
+            sequences,
+        });
+    }
+    Ok(out)
+}
+
+/// Loads the ground truth of several sequences in parallel.
+pub fn load_all_gt(seqs: &[SeqDir]) -> Result<Vec<GtSeq>> {
+    seqs.par_iter().map(GtSeq::load).collect()
+}

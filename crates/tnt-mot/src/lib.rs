@@ -1,0 +1,20 @@
+//! `tnt-mot`: MOTChallenge data (sequences, detections, ground truth, tracker results) and the official
+//! multi-object tracking metrics, HOTA, CLEAR MOT and Identity, computed exactly as TrackEval does.
+//!
+//! This crate has no machine-learning dependencies; every other `tnt` crate builds on it.
+#![warn(missing_docs)]
+
+pub mod benchmark;
+pub mod error;
+pub mod eval;
+pub mod metrics;
+pub mod records;
+pub mod seqinfo;
+mod text;
+
+pub use benchmark::{discover, read_seqmap, FrameSel, SeqDir};
+pub use error::{LineError, MotError, Result};
+pub use eval::{evaluate, EvalOptions, GtSeq, Numbering, SeqResult, TrackerResult};
+pub use metrics::{Benchmark, Metrics, Value};
+pub use records::{BBox, Detection, GtLayout, GtRecord, TrackRecord};
+pub use seqinfo::SeqInfo;

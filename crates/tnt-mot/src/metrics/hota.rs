@@ -1,0 +1,246 @@
+//! HOTA (Luiten et al. 2020) as TrackEval's `metrics/hota.py` computes it, over alpha = 0.05..0.95.
+
+use super::assign::Assigner;
+use super::numpy::pairwise_sum;
+use super::preprocess::SeqData;
+use super::similarity::EPS;
+
+/// Number of localisation thresholds.
+pub const NUM_ALPHAS: usize = 19;
+
+/// The thresholds `np.arange(0.05, 0.99, 0.05)`.
+pub fn alphas() -> [f64; NUM_ALPHAS] {
+    let mut a = [0.0; NUM_ALPHAS];
+    for (i, v) in a.iter_mut().enumerate() {
+        *v = 0.05 + i as f64 * 0.05;
+    }
+    a
+}
+
+type Arr = [f64; NUM_ALPHAS];
+
+/// HOTA's accumulated and final values, each per alpha.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hota {
+    /// True positives per alpha.
+    pub tp: Arr,
+    /// False negatives per alpha.
+    pub fn_: Arr,
+    /// False positives per alpha.
+    pub fp: Arr,
+    /// Association accuracy.
+    pub ass_a: Arr,
+    /// Association recall.
+    pub ass_re: Arr,
+    /// Association precision.
+    pub ass_pr: Arr,
+    /// Localisation accuracy.
+    pub loc_a: Arr,
+    /// Detection recall.
+    pub det_re: Arr,
+    /// Detection precision.
+    pub det_pr: Arr,
+    /// Detection accuracy.
+    pub det_a: Arr,
+    /// Higher-order tracking accuracy.
+    pub hota: Arr,
+    /// Open-world tracking accuracy.
+    pub owta: Arr,
+}
+
+impl Hota {
+    fn zeros() -> Hota {
+        let z = [0.0; NUM_ALPHAS];
+        Hota {
+            tp: z,
+            fn_: z,
+            fp: z,
+            ass_a: z,
+            ass_re: z,
+            ass_pr: z,
+            loc_a: z,
+            det_re: z,
+            det_pr: z,
+            det_a: z,
+            hota: z,
+            owta: z,
+        }
+    }
+
+    fn finish(mut self) -> Hota {
+        for a in 0..NUM_ALPHAS {
+            let (tp, fn_, fp) = (self.tp[a], self.fn_[a], self.fp[a]);
+            self.det_re[a] = tp / (tp + fn_).max(1.0);
+            self.det_pr[a] = tp / (tp + fp).max(1.0);
+            self.det_a[a] = tp / (tp + fn_ + fp).max(1.0);
+            self.hota[a] = (self.det_a[a] * self.ass_a[a]).sqrt();
+            self.owta[a] = (self.det_re[a] * self.ass_a[a]).sqrt();
+        }
+        self
+    }
+
+    /// `HOTA(0)`: HOTA at the first threshold.
+    pub fn hota0(&self) -> f64 {
+        self.hota[0]
+    }
+    /// `LocA(0)`: LocA at the first threshold.
+    pub fn loca0(&self) -> f64 {
+        self.loc_a[0]
+    }
+
+    /// Evaluates one preprocessed sequence.
+    pub fn eval(d: &SeqData) -> Hota {
+        let mut res = Hota::zeros();
+        if d.num_tracker_dets == 0 {
+            res.fn_ = [d.num_gt_dets as f64; NUM_ALPHAS];
+            res.loc_a = [1.0; NUM_ALPHAS];
+            return res.finish();
+        }
+        if d.num_gt_dets == 0 {
+            res.fp = [d.num_tracker_dets as f64; NUM_ALPHAS];
+            res.loc_a = [1.0; NUM_ALPHAS];
+            return res.finish();
+        }
+        let (ng, nt) = (d.num_gt_ids, d.num_tracker_ids);
+        let mut potential = vec![0.0f64; ng * nt];
+        let mut gt_count = vec![0.0f64; ng];
+        let mut trk_count = vec![0.0f64; nt];
+        let mut colsum = Vec::new();
+        let mut rowsum = Vec::new();
+        for ts in d.timesteps() {
+            let (g, k, sim) = (ts.gt_ids, ts.trk_ids, ts.sim);
+            let m = k.len();
+            colsum.clear();
+            colsum.resize(m, 0.0);
+            rowsum.clear();
+            for i in 0..g.len() {
+                let row = &sim[i * m..(i + 1) * m];
+                for (c, &s) in colsum.iter_mut().zip(row) {
+                    *c += s;
+                }
+                rowsum.push(pairwise_sum(row));
+            }
+            for (i, &gi) in g.iter().enumerate() {
+                let prow = &mut potential[gi as usize * nt..(gi as usize + 1) * nt];
+                for (j, &tj) in k.iter().enumerate() {
+                    let s = sim[i * m + j];
+                    let denom = colsum[j] + rowsum[i] - s;
+                    if denom > EPS {
+                        prow[tj as usize] += s / denom;
+                    }
+                }
+            }
+            for &gi in g {
+                gt_count[gi as usize] += 1.0;
+            }
+            for &tj in k {
+                trk_count[tj as usize] += 1.0;
+            }
+        }
+        let mut global = potential.clone();
+        for i in 0..ng {
+            for j in 0..nt {
+                let p = potential[i * nt + j];
+                global[i * nt + j] = p / (gt_count[i] + trk_count[j] - p);
+            }
+        }
+
+        let al = alphas();
+        let mut matches: Vec<Vec<f64>> = vec![vec![0.0; ng * nt]; NUM_ALPHAS];
+        let mut score = Vec::new();
+        let mut assigner = Assigner::default();
+        for ts in d.timesteps() {
+            let (g, k, sim) = (ts.gt_ids, ts.trk_ids, ts.sim);
+            if g.is_empty() {
+                for a in 0..NUM_ALPHAS {
+                    res.fp[a] += k.len() as f64;
+                }
+                continue;
+            }
+            if k.is_empty() {
+                for a in 0..NUM_ALPHAS {
+                    res.fn_[a] += g.len() as f64;
+                }
+                continue;
+            }
+            let m = k.len();
+            score.clear();
+            for (i, &gi) in g.iter().enumerate() {
+                let grow = &global[gi as usize * nt..(gi as usize + 1) * nt];
+                for (j, &tj) in k.iter().enumerate() {
+                    score.push(grow[tj as usize] * sim[i * m + j]);
+                }
+            }
+            let (rows, cols) = assigner.maximize(g.len(), m, &score);
+            for a in 0..NUM_ALPHAS {
+                let thr = al[a] - EPS;
+                let mut n = 0usize;
+                let mut loc = 0.0;
+                for (&r, &c) in rows.iter().zip(&cols) {
+                    let s = sim[r * m + c];
+                    if s >= thr {
+                        n += 1;
+                        loc += s;
+                        matches[a][g[r] as usize * nt + k[c] as usize] += 1.0;
+                    }
+                }
+                res.tp[a] += n as f64;
+                res.fn_[a] += (g.len() - n) as f64;
+                res.fp[a] += (m - n) as f64;
+                if n > 0 {
+                    res.loc_a[a] += loc;
+                }
+            }
+        }
+        for a in 0..NUM_ALPHAS {
+            let mc = &matches[a];
+            let (mut sa, mut sre, mut spr) = (0.0, 0.0, 0.0);
+            for i in 0..ng {
+                for j in 0..nt {
+                    let c = mc[i * nt + j];
+                    if c == 0.0 {
+                        continue;
+                    }
+                    sa += c * (c / (gt_count[i] + trk_count[j] - c).max(1.0));
+                    sre += c * (c / gt_count[i].max(1.0));
+                    spr += c * (c / trk_count[j].max(1.0));
+                }
+            }
+            let tp = res.tp[a].max(1.0);
+            res.ass_a[a] = sa / tp;
+            res.ass_re[a] = sre / tp;
+            res.ass_pr[a] = spr / tp;
+            res.loc_a[a] = res.loc_a[a].max(1e-10) / res.tp[a].max(1e-10);
+        }
+        res.finish()
+    }
+
+    /// Combines sequences as TrackEval does: sums of counts, TP-weighted averages of the association scores.
+    pub fn combine<'a>(all: impl IntoIterator<Item = &'a Hota> + Clone) -> Hota {
+        let mut res = Hota::zeros();
+        let mut loc = [0.0; NUM_ALPHAS];
+        for h in all.clone() {
+            for a in 0..NUM_ALPHAS {
+                res.tp[a] += h.tp[a];
+                res.fn_[a] += h.fn_[a];
+                res.fp[a] += h.fp[a];
+            }
+        }
+        for h in all {
+            for a in 0..NUM_ALPHAS {
+                res.ass_re[a] += h.ass_re[a] * h.tp[a];
+                res.ass_pr[a] += h.ass_pr[a] * h.tp[a];
+                res.ass_a[a] += h.ass_a[a] * h.tp[a];
+                loc[a] += h.loc_a[a] * h.tp[a];
+            }
+        }
+        for a in 0..NUM_ALPHAS {
+            let w = res.tp[a].max(1.0);
+            res.ass_re[a] /= w;
+            res.ass_pr[a] /= w;
+            res.ass_a[a] /= w;
+            res.loc_a[a] = loc[a].max(1e-10) / res.tp[a].max(1e-10);
+        }
+        res.finish()
+    }
+}

@@ -1,0 +1,200 @@
+//! TrackEval's `MotChallenge2DBox.get_preprocessed_seq_data`: per-frame IoU, distractor removal,
+//! ignored ground truth, and id relabelling, producing the [`SeqData`] every metric reads.
+
+use super::assign::Assigner;
+use super::similarity::{iou_xywh, EPS};
+use crate::error::{MotError, Result};
+use crate::records::{GtRecord, TrackRecord, PEDESTRIAN};
+
+/// Which benchmark's preprocessing rules apply.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Benchmark {
+    /// MOT15 / 2D MOT 2015: no classes; only boxes marked 0 are ignored.
+    #[serde(rename = "MOT15")]
+    Mot15,
+    /// MOT16 / MOT17: distractor classes removed, only pedestrians scored.
+    #[serde(rename = "MOT17")]
+    Mot17,
+    /// MOT20: as MOT17, with non-MOT vehicles also distractors.
+    #[serde(rename = "MOT20")]
+    Mot20,
+}
+
+impl Benchmark {
+    /// Parses `MOT15`, `MOT16`, `MOT17` or `MOT20` (case-insensitive).
+    pub fn parse(s: &str) -> Option<Benchmark> {
+        match s.to_ascii_uppercase().as_str() {
+            "MOT15" | "2DMOT2015" => Some(Benchmark::Mot15),
+            "MOT16" | "MOT17" => Some(Benchmark::Mot17),
+            "MOT20" => Some(Benchmark::Mot20),
+            _ => None,
+        }
+    }
+
+    /// Class ids whose matched tracker boxes are removed before scoring.
+    pub fn distractor_classes(self) -> &'static [i64] {
+        match self {
+            Benchmark::Mot15 => &[],
+            Benchmark::Mot17 => &[2, 7, 8, 12],
+            Benchmark::Mot20 => &[2, 7, 8, 12, 6],
+        }
+    }
+}
+
+/// Highest valid MOTChallenge class id (1 pedestrian ... 13 crowd).
+const MAX_CLASS: i64 = 13;
+
+/// One sequence after preprocessing, stored flat: per timestep, gt ids, tracker ids and their IoU block.
+#[derive(Debug, Clone, Default)]
+pub struct SeqData {
+    /// Number of frames scored.
+    pub num_timesteps: usize,
+    /// Distinct gt ids kept (ids are relabelled `0..num_gt_ids` in ascending original order).
+    pub num_gt_ids: usize,
+    /// Distinct tracker ids kept, relabelled likewise.
+    pub num_tracker_ids: usize,
+    /// Gt boxes kept.
+    pub num_gt_dets: usize,
+    /// Tracker boxes kept.
+    pub num_tracker_dets: usize,
+    gt_off: Vec<usize>,
+    trk_off: Vec<usize>,
+    sim_off: Vec<usize>,
+    gt_ids: Vec<u32>,
+    trk_ids: Vec<u32>,
+    sim: Vec<f64>,
+}
+
+/// A borrowed view of one timestep of [`SeqData`].
+#[derive(Debug, Clone, Copy)]
+pub struct Timestep<'a> {
+    /// Relabelled gt ids, in file order.
+    pub gt_ids: &'a [u32],
+    /// Relabelled tracker ids, in file order.
+    pub trk_ids: &'a [u32],
+    /// IoU, row-major `gt_ids.len() x trk_ids.len()`.
+    pub sim: &'a [f64],
+}
+
+impl SeqData {
+    /// The data of timestep `t` (0-based).
+    pub fn timestep(&self, t: usize) -> Timestep<'_> {
+        Timestep {
+            gt_ids: &self.gt_ids[self.gt_off[t]..self.gt_off[t + 1]],
+            trk_ids: &self.trk_ids[self.trk_off[t]..self.trk_off[t + 1]],
+            sim: &self.sim[self.sim_off[t]..self.sim_off[t + 1]],
+        }
+    }
+
+    /// Iterates over all timesteps in order.
+    pub fn timesteps(&self) -> impl Iterator<Item = Timestep<'_>> + '_ {
+        (0..self.num_timesteps).map(|t| self.timestep(t))
+    }
+}
+
+/// Groups frame-sorted records into per-timestep ranges; frames must already lie in `1..=n`.
+fn frame_ranges<T>(v: &[T], n: usize, frame: impl Fn(&T) -> u32) -> Vec<usize> {
+    let mut off = vec![0usize; n + 1];
+    for r in v {
+        off[frame(r) as usize + 1] += 1;
+    }
+    for t in 0..n {
+        off[t + 1] += off[t];
+    }
+    off
+}
+
+/// Relabels ids to `0..k` in ascending order of original id; returns `k`.
+fn relabel(raw: &[i64], out: &mut Vec<u32>) -> usize {
+    let mut uniq: Vec<i64> = raw.to_vec();
+    uniq.sort_unstable();
+    uniq.dedup();
+    out.clear();
+    out.extend(raw.iter().map(|id| uniq.binary_search(id).unwrap_or(0) as u32));
+    uniq.len()
+}
+
+/// Preprocesses one sequence. `gt` and `trk` are sorted by frame (file order within a frame) with frames
+/// in `1..=num_timesteps`.
+pub fn preprocess(gt: &[GtRecord], trk: &[TrackRecord], num_timesteps: usize, bench: Benchmark) -> Result<SeqData> {
+    let goff = frame_ranges(gt, num_timesteps, |r| r.frame - 1);
+    let toff = frame_ranges(trk, num_timesteps, |r| r.frame - 1);
+    let distractors = bench.distractor_classes();
+    let classes_apply = bench != Benchmark::Mot15;
+
+    let mut d = SeqData {
+        num_timesteps,
+        ..Default::default()
+    };
+    d.gt_off.push(0);
+    d.trk_off.push(0);
+    d.sim_off.push(0);
+    let mut raw_gt_ids = Vec::with_capacity(gt.len());
+    let mut raw_trk_ids = Vec::with_capacity(trk.len());
+    let mut sim_full = Vec::new();
+    let mut matching = Vec::new();
+    let mut assigner = Assigner::default();
+    let mut remove = Vec::new();
+    let mut keep_gt = Vec::new();
+
+    for t in 0..num_timesteps {
+        let g = &gt[goff[t]..goff[t + 1]];
+        let k = &trk[toff[t]..toff[t + 1]];
+        let (ng, nt) = (g.len(), k.len());
+        sim_full.clear();
+        for gr in g {
+            for tr in k {
+                sim_full.push(iou_xywh(&gr.bbox, &tr.bbox));
+            }
+        }
+
+        remove.clear();
+        remove.resize(nt, false);
+        if classes_apply && ng > 0 && nt > 0 {
+            if let Some(bad) = g.iter().find(|r| r.class < 1 || r.class > MAX_CLASS) {
+                return Err(MotError::Invalid(format!(
+                    "ground truth has invalid class {} in frame {} (MOTChallenge classes are 1..=13; \
+                     use the MOT15 benchmark for files without classes)",
+                    bad.class, bad.frame
+                )));
+            }
+            // Only a distractor can cause a removal, so frames without one skip the assignment.
+            if g.iter().any(|r| distractors.contains(&r.class)) {
+                matching.clear();
+                matching.extend(sim_full.iter().map(|&s| if s < 0.5 - EPS { 0.0 } else { s }));
+                let (rows, cols) = assigner.maximize(ng, nt, &matching);
+                for (&r, &c) in rows.iter().zip(&cols) {
+                    if matching[r * nt + c] > EPS && distractors.contains(&g[r].class) {
+                        remove[c] = true;
+                    }
+                }
+            }
+        }
+
+        keep_gt.clear();
+        keep_gt.extend(g.iter().map(|r| r.consider && (!classes_apply || r.class == PEDESTRIAN)));
+        for (gi, gr) in g.iter().enumerate() {
+            if keep_gt[gi] {
+                raw_gt_ids.push(gr.id);
+                for ti in 0..nt {
+                    if !remove[ti] {
+                        d.sim.push(sim_full[gi * nt + ti]);
+                    }
+                }
+            }
+        }
+        for (ti, tr) in k.iter().enumerate() {
+            if !remove[ti] {
+                raw_trk_ids.push(tr.id);
+            }
+        }
+        d.gt_off.push(raw_gt_ids.len());
+        d.trk_off.push(raw_trk_ids.len());
+        d.sim_off.push(d.sim.len());
+    }
+    d.num_gt_dets = raw_gt_ids.len();
+    d.num_tracker_dets = raw_trk_ids.len();
+    d.num_gt_ids = relabel(&raw_gt_ids, &mut d.gt_ids);
+    d.num_tracker_ids = relabel(&raw_trk_ids, &mut d.trk_ids);
+    Ok(d)
+}

@@ -1,0 +1,156 @@
+//! `seqinfo.ini`: the per-sequence description (name, length, frame rate, image size).
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{MotError, Result};
+
+/// The contents of a sequence's `seqinfo.ini`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeqInfo {
+    /// Sequence name (`name`; the folder name when absent).
+    pub name: String,
+    /// Number of frames (`seqLength`, required).
+    pub seq_length: u32,
+    /// Frames per second (`frameRate`), if given.
+    pub frame_rate: Option<f64>,
+    /// Image width in pixels (`imWidth`), if given.
+    pub im_width: Option<u32>,
+    /// Image height in pixels (`imHeight`), if given.
+    pub im_height: Option<u32>,
+    /// Image folder relative to the sequence (`imDir`, default `img1`).
+    pub im_dir: String,
+    /// Image file extension including the dot (`imExt`, default `.jpg`).
+    pub im_ext: String,
+    /// Where this was read from.
+    pub path: PathBuf,
+}
+
+impl SeqInfo {
+    /// Reads `<seq_dir>/seqinfo.ini`.
+    pub fn load(seq_dir: &Path) -> Result<SeqInfo> {
+        let path = seq_dir.join("seqinfo.ini");
+        let bytes = std::fs::read(&path).map_err(|e| MotError::io(&path, e))?;
+        let fallback = seq_dir
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Self::parse(&bytes, &path, &fallback)
+    }
+
+    /// Parses the text of a `seqinfo.ini`; `fallback_name` is used when it has no `name`.
+    pub fn parse(bytes: &[u8], path: &Path, fallback_name: &str) -> Result<SeqInfo> {
+        let err = |msg: String| MotError::SeqInfo {
+            path: path.to_path_buf(),
+            msg,
+        };
+        let text = std::str::from_utf8(bytes).map_err(|_| err("not valid UTF-8 text".into()))?;
+        let mut info = SeqInfo {
+            name: fallback_name.to_string(),
+            seq_length: 0,
+            frame_rate: None,
+            im_width: None,
+            im_height: None,
+            im_dir: "img1".into(),
+            im_ext: ".jpg".into(),
+            path: path.to_path_buf(),
+        };
+        let mut have_len = false;
+        for (i, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with(';') || line.starts_with('#') || line.starts_with('[') {
+                continue;
+            }
+            let Some((key, value)) = line.split_once('=') else {
+                return Err(err(format!("line {}: expected `key=value`, found `{line}`", i + 1)));
+            };
+            let (key, value) = (key.trim(), value.trim());
+            let num = |what: &str| -> Result<f64> {
+                value
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| err(format!("line {}: {what}=`{value}` is not a number", i + 1)))
+            };
+            let positive_int = |what: &str| -> Result<u32> {
+                let v = num(what)?;
+                if v.fract() != 0.0 || v < 1.0 || v > u32::MAX as f64 {
+                    return Err(err(format!("line {}: {what}=`{value}` must be a whole number >= 1", i + 1)));
+                }
+                Ok(v as u32)
+            };
+            match key.to_ascii_lowercase().as_str() {
+                "name" => info.name = value.to_string(),
+                "seqlength" => {
+                    info.seq_length = positive_int("seqLength")?;
+                    have_len = true;
+                }
+                "framerate" => {
+                    let v = num("frameRate")?;
+                    if v <= 0.0 {
+                        return Err(err(format!("line {}: frameRate must be > 0", i + 1)));
+                    }
+                    info.frame_rate = Some(v);
+                }
+                "imwidth" => info.im_width = Some(positive_int("imWidth")?),
+                "imheight" => info.im_height = Some(positive_int("imHeight")?),
+                "imdir" => info.im_dir = value.to_string(),
+                "imext" => info.im_ext = value.to_string(),
+                _ => {}
+            }
+        }
+        if !have_len {
+            return Err(err("missing required key `seqLength` in [Sequence]".into()));
+        }
+        if info.name.is_empty() {
+            return Err(err("missing key `name` in [Sequence]".into()));
+        }
+        Ok(info)
+    }
+
+    /// Image size `(width, height)`, or an error naming the missing key.
+    pub fn image_size(&self) -> Result<(u32, u32)> {
+        match (self.im_width, self.im_height) {
+            (Some(w), Some(h)) => Ok((w, h)),
+            (None, _) => Err(MotError::SeqInfo {
+                path: self.path.clone(),
+                msg: "missing key `imWidth` in [Sequence]".into(),
+            }),
+            (_, None) => Err(MotError::SeqInfo {
+                path: self.path.clone(),
+                msg: "missing key `imHeight` in [Sequence]".into(),
+            }),
+        }
+    }
+
+    /// Frame rate, or 30 when `seqinfo.ini` gives none.
+    pub fn fps(&self) -> f64 {
+        self.frame_rate.unwrap_or(30.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_mot17_style() {
+        let s = b"[Sequence]\nname=MOT17-02-FRCNN\nimDir=img1\nframeRate=30\nseqLength=600\nimWidth=1920\nimHeight=1080\nimExt=.jpg\n";
+        let i = SeqInfo::parse(s, Path::new("x/seqinfo.ini"), "x").unwrap();
+        assert_eq!(i.name, "MOT17-02-FRCNN");
+        assert_eq!(i.seq_length, 600);
+        assert_eq!(i.image_size().unwrap(), (1920, 1080));
+    }
+
+    #[test]
+    fn missing_and_bad_keys() {
+        let e = SeqInfo::parse(b"[Sequence]\nname=a\n", Path::new("s/seqinfo.ini"), "a").unwrap_err();
+        assert!(e.to_string().contains("seqLength"), "{e}");
+        assert!(e.to_string().contains("s/seqinfo.ini"), "{e}");
+        let e = SeqInfo::parse(b"seqLength=abc\n", Path::new("p"), "a").unwrap_err();
+        assert!(e.to_string().contains("not a number"), "{e}");
+        let e = SeqInfo::parse(b"seqLength=0\n", Path::new("p"), "a").unwrap_err();
+        assert!(e.to_string().contains(">= 1"), "{e}");
+        let i = SeqInfo::parse(b"seqLength=5\n", Path::new("p"), "a").unwrap();
+        assert!(i.image_size().unwrap_err().to_string().contains("imWidth"));
+    }
+}
