@@ -169,15 +169,16 @@ pub fn eval_records(
     })
 }
 
-/// Where a tracker keeps its result for a sequence: `<dir>/<SEQ>.txt`, or TrackEval's `<dir>/data/<SEQ>.txt`.
+/// Where a tracker keeps its result for a sequence: `<dir>/<SEQ>.txt`, TrackEval's `<dir>/data/<SEQ>.txt`,
+/// or either gzipped (`.txt.gz`).
 pub fn tracker_file(dir: &Path, seq: &str) -> Result<PathBuf> {
     let direct = dir.join(format!("{seq}.txt"));
-    if direct.is_file() {
-        return Ok(direct);
-    }
-    let nested = dir.join("data").join(format!("{seq}.txt"));
-    if nested.is_file() {
-        return Ok(nested);
+    for name in [format!("{seq}.txt"), format!("{seq}.txt.gz")] {
+        for p in [dir.join(&name), dir.join("data").join(&name)] {
+            if p.is_file() {
+                return Ok(p);
+            }
+        }
     }
     Err(MotError::Layout {
         path: direct,

@@ -100,8 +100,18 @@ const GT17_NAMES: ColumnNames = &["frame", "id", "x", "y", "w", "h", "consider",
 const GT15_NAMES: ColumnNames = &["frame", "id", "x", "y", "w", "h", "conf", "wx", "wy", "wz"];
 const TRK_NAMES: ColumnNames = &["frame", "id", "x", "y", "w", "h", "conf", "class", "wy", "wz"];
 
-fn read_file(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| MotError::io(path, e))
+/// Reads a whole file, transparently gunzipping names ending in `.gz`.
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+    let bytes = std::fs::read(path).map_err(|e| MotError::io(path, e))?;
+    if path.extension().is_some_and(|e| e == "gz") {
+        use std::io::Read;
+        let mut out = Vec::with_capacity(bytes.len() * 4);
+        flate2::read::GzDecoder::new(&bytes[..])
+            .read_to_end(&mut out)
+            .map_err(|e| MotError::io(path, e))?;
+        return Ok(out);
+    }
+    Ok(bytes)
 }
 
 fn line_err(path: &Path) -> impl Fn((usize, LineError)) -> MotError + '_ {
