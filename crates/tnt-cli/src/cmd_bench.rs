@@ -66,7 +66,11 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
         tnt_mot::eval::load_all_gt(&seqs).map(|_| ())?;
         Ok(())
     })?;
-    println!("  load gt only              median {:8.2} ms   min {:8.2} ms", m * 1e3, lo * 1e3);
+    println!(
+        "  load gt only              median {:8.2} ms   min {:8.2} ms",
+        m * 1e3,
+        lo * 1e3
+    );
     for set in [&a.tracker[..1], &a.tracker[..]] {
         let (m, lo) = time(a.repeat, || {
             let gts = tnt_mot::eval::load_all_gt(&seqs)?;

@@ -75,13 +75,18 @@ pub fn run(a: EvalArgs) -> Result<()> {
         (None, Some(m)) => Some(tnt_mot::read_seqmap(m)?),
         _ => None,
     };
-    let seqs = tnt_mot::discover(&a.gt, only.as_deref()).context("finding ground-truth sequences")?;
+    let seqs =
+        tnt_mot::discover(&a.gt, only.as_deref()).context("finding ground-truth sequences")?;
     for t in &a.tracker {
         if !t.is_dir() {
             bail!("{}: tracker folder not found", t.display());
         }
     }
-    tracing::info!(sequences = seqs.len(), trackers = a.tracker.len(), "evaluating");
+    tracing::info!(
+        sequences = seqs.len(),
+        trackers = a.tracker.len(),
+        "evaluating"
+    );
     let gts = tnt_mot::eval::load_all_gt(&seqs)?;
     let opts = EvalOptions {
         benchmark: a.benchmark,
@@ -95,7 +100,10 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         let b = ProgressBar::new(jobs);
-        b.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} sequences scored").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} sequences scored")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
         b
     } else {
         ProgressBar::hidden()

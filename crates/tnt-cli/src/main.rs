@@ -44,7 +44,9 @@ fn main() -> std::process::ExitCode {
         .without_time()
         .init();
     if let Some(n) = cli.threads {
-        let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global();
     }
     let result = match cli.cmd {
         Cmd::Eval(a) => cmd_eval::run(a),

@@ -19,13 +19,21 @@ pub enum Format {
 /// numpy/Python `'{:1.5g}'` formatting.
 pub fn g5(v: f64) -> String {
     if v == 0.0 || !v.is_finite() {
-        return if v.is_finite() { "0".into() } else { format!("{v}") };
+        return if v.is_finite() {
+            "0".into()
+        } else {
+            format!("{v}")
+        };
     }
     let e = v.abs().log10().floor() as i32;
     if !(-4..5).contains(&e) {
         let s = format!("{v:.4e}");
         let (m, x) = s.split_once('e').unwrap_or((&s, "0"));
-        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
         let x: i32 = x.parse().unwrap_or(0);
         return format!("{m}e{}{:02}", if x < 0 { '-' } else { '+' }, x.abs());
     }
@@ -85,8 +93,15 @@ pub fn to_json(results: &[TrackerResult], per_alpha: bool) -> String {
 /// CSV with a header of metric names.
 pub fn to_csv(results: &[TrackerResult], per_alpha: bool) -> String {
     let mut out = String::new();
-    let Some(first) = results.first() else { return out };
-    let mut names: Vec<String> = first.combined.summary().iter().map(|(k, _)| k.to_string()).collect();
+    let Some(first) = results.first() else {
+        return out;
+    };
+    let mut names: Vec<String> = first
+        .combined
+        .summary()
+        .iter()
+        .map(|(k, _)| k.to_string())
+        .collect();
     if per_alpha {
         names.extend(first.combined.per_alpha().into_iter().map(|(k, _)| k));
     }
@@ -114,11 +129,27 @@ pub fn to_csv(results: &[TrackerResult], per_alpha: bool) -> String {
 const GROUPS: [(&str, &[&str]); 4] = [
     (
         "HOTA",
-        &["HOTA", "DetA", "AssA", "DetRe", "DetPr", "AssRe", "AssPr", "LocA", "OWTA", "HOTA(0)", "LocA(0)", "HOTALocA(0)"],
+        &[
+            "HOTA",
+            "DetA",
+            "AssA",
+            "DetRe",
+            "DetPr",
+            "AssRe",
+            "AssPr",
+            "LocA",
+            "OWTA",
+            "HOTA(0)",
+            "LocA(0)",
+            "HOTALocA(0)",
+        ],
     ),
     (
         "CLEAR",
-        &["MOTA", "MOTP", "MODA", "CLR_Re", "CLR_Pr", "MTR", "PTR", "MLR", "sMOTA", "CLR_TP", "CLR_FN", "CLR_FP", "IDSW", "MT", "PT", "ML", "Frag"],
+        &[
+            "MOTA", "MOTP", "MODA", "CLR_Re", "CLR_Pr", "MTR", "PTR", "MLR", "sMOTA", "CLR_TP",
+            "CLR_FN", "CLR_FP", "IDSW", "MT", "PT", "ML", "Frag",
+        ],
     ),
     ("Identity", &["IDF1", "IDR", "IDP", "IDTP", "IDFN", "IDFP"]),
     ("Count", &["Dets", "GT_Dets", "IDs", "GT_IDs"]),
@@ -130,7 +161,15 @@ pub fn to_table(results: &[TrackerResult]) -> String {
     for r in results {
         for (group, fields) in GROUPS {
             let title = format!("{group}: {}-pedestrian", r.tracker);
-            let width = r.sequences.iter().map(|s| s.name.len()).max().unwrap_or(8).max(title.len()).max(12) + 1;
+            let width = r
+                .sequences
+                .iter()
+                .map(|s| s.name.len())
+                .max()
+                .unwrap_or(8)
+                .max(title.len())
+                .max(12)
+                + 1;
             let _ = write!(out, "{title:<width$}");
             for f in fields {
                 let _ = write!(out, "{f:<10}");

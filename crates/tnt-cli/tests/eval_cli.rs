@@ -10,7 +10,11 @@ fn shared() -> PathBuf {
     let p = std::env::var_os("TNT_SHARED_DATA")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    assert!(p.join("MOT15/train/PETS09-S2L1").is_dir(), "shared data missing at {}", p.display());
+    assert!(
+        p.join("MOT15/train/PETS09-S2L1").is_dir(),
+        "shared data missing at {}",
+        p.display()
+    );
     p
 }
 
@@ -20,7 +24,9 @@ fn fixture_tracker(name: &str, seq: &str) -> Vec<u8> {
         .join(name)
         .join(format!("{seq}.txt.gz"));
     let mut out = Vec::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(&f).unwrap()).read_to_end(&mut out).unwrap();
+    flate2::read::GzDecoder::new(std::fs::File::open(&f).unwrap())
+        .read_to_end(&mut out)
+        .unwrap();
     out
 }
 
@@ -29,8 +35,16 @@ fn tnt() -> Command {
 }
 
 fn json_of(args: &[&str]) -> Value {
-    let out = tnt().args(args).args(["--format", "json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = tnt()
+        .args(args)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
@@ -59,8 +73,24 @@ fn json_shape_and_both_numberings_of_second_half() {
     std::fs::write(renum.join("PETS09-S2L1.txt"), renumber(&text, 398, 795)).unwrap();
 
     let s = seq.to_str().unwrap();
-    let a = json_of(&["eval", "--gt", s, "--tracker", orig.to_str().unwrap(), "--frames", "second-half"]);
-    let b = json_of(&["eval", "--gt", s, "--tracker", renum.to_str().unwrap(), "--frames", "second-half"]);
+    let a = json_of(&[
+        "eval",
+        "--gt",
+        s,
+        "--tracker",
+        orig.to_str().unwrap(),
+        "--frames",
+        "second-half",
+    ]);
+    let b = json_of(&[
+        "eval",
+        "--gt",
+        s,
+        "--tracker",
+        renum.to_str().unwrap(),
+        "--frames",
+        "second-half",
+    ]);
     assert_eq!(a, b, "original and renumbered files must score the same");
     let c = &a["combined"];
     assert!(c["HOTA"].as_f64().unwrap() > 0.3 && c["HOTA"].as_f64().unwrap() < 1.0);
@@ -78,16 +108,37 @@ fn table_csv_and_atomic_out_file() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("iou");
     std::fs::create_dir_all(&t).unwrap();
-    std::fs::write(t.join("PETS09-S2L1.txt"), fixture_tracker("iou", "PETS09-S2L1")).unwrap();
-    let out = tnt().args(["eval", "--gt"]).arg(&seq).arg("--tracker").arg(&t).output().unwrap();
+    std::fs::write(
+        t.join("PETS09-S2L1.txt"),
+        fixture_tracker("iou", "PETS09-S2L1"),
+    )
+    .unwrap();
+    let out = tnt()
+        .args(["eval", "--gt"])
+        .arg(&seq)
+        .arg("--tracker")
+        .arg(&t)
+        .output()
+        .unwrap();
     let table = String::from_utf8(out.stdout).unwrap();
     assert!(table.contains("HOTA: iou-pedestrian"), "{table}");
     assert!(table.contains("COMBINED"));
     let csv = dir.path().join("res/metrics.csv");
-    tnt().args(["eval", "--format", "csv", "--gt"]).arg(&seq).arg("--tracker").arg(&t).arg("--out").arg(&csv).assert().success();
+    tnt()
+        .args(["eval", "--format", "csv", "--gt"])
+        .arg(&seq)
+        .arg("--tracker")
+        .arg(&t)
+        .arg("--out")
+        .arg(&csv)
+        .assert()
+        .success();
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
-    assert!(lines.next().unwrap().starts_with("tracker,seq,HOTA,DetA,AssA"));
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("tracker,seq,HOTA,DetA,AssA"));
     assert!(lines.next().unwrap().starts_with("iou,PETS09-S2L1,"));
     assert!(lines.next().unwrap().starts_with("iou,COMBINED,"));
     assert_eq!(std::fs::read_dir(csv.parent().unwrap()).unwrap().count(), 1);
@@ -99,23 +150,52 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("bad");
     std::fs::create_dir_all(&t).unwrap();
-    std::fs::write(t.join("PETS09-S2L1.txt"), "1,1,10,10,5,5,1,-1,-1,-1\n2,1,10,10,five,5,1,-1,-1,-1\n").unwrap();
-    let out = tnt().args(["eval", "--gt"]).arg(&seq).arg("--tracker").arg(&t).output().unwrap();
+    std::fs::write(
+        t.join("PETS09-S2L1.txt"),
+        "1,1,10,10,5,5,1,-1,-1,-1\n2,1,10,10,five,5,1,-1,-1,-1\n",
+    )
+    .unwrap();
+    let out = tnt()
+        .args(["eval", "--gt"])
+        .arg(&seq)
+        .arg("--tracker")
+        .arg(&t)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("PETS09-S2L1.txt:2: column 5 (w): `five` is not a number"), "{err}");
+    assert!(
+        err.contains("PETS09-S2L1.txt:2: column 5 (w): `five` is not a number"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"));
 
     std::fs::write(t.join("PETS09-S2L1.txt"), "900,1,10,10,5,5,1,-1,-1,-1\n").unwrap();
-    let out = tnt().args(["eval", "--gt"]).arg(&seq).arg("--tracker").arg(&t).output().unwrap();
+    let out = tnt()
+        .args(["eval", "--gt"])
+        .arg(&seq)
+        .arg("--tracker")
+        .arg(&t)
+        .output()
+        .unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame 900 is outside 1..=795"));
 
     let empty = dir.path().join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let out = tnt().args(["eval", "--gt"]).arg(&seq).arg("--tracker").arg(&empty).output().unwrap();
+    let out = tnt()
+        .args(["eval", "--gt"])
+        .arg(&seq)
+        .arg("--tracker")
+        .arg(&empty)
+        .output()
+        .unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("no result for sequence PETS09-S2L1"));
 
-    let out = tnt().args(["eval", "--gt", "/nonexistent", "--tracker"]).arg(&t).output().unwrap();
+    let out = tnt()
+        .args(["eval", "--gt", "/nonexistent", "--tracker"])
+        .arg(&t)
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent"));
 }
@@ -127,7 +207,13 @@ fn empty_tracker_file_scores_zero() {
     let t = dir.path().join("none");
     std::fs::create_dir_all(&t).unwrap();
     std::fs::write(t.join("PETS09-S2L1.txt"), "").unwrap();
-    let v = json_of(&["eval", "--gt", seq.to_str().unwrap(), "--tracker", t.to_str().unwrap()]);
+    let v = json_of(&[
+        "eval",
+        "--gt",
+        seq.to_str().unwrap(),
+        "--tracker",
+        t.to_str().unwrap(),
+    ]);
     assert_eq!(v["combined"]["CLR_TP"].as_i64(), Some(0));
     assert_eq!(v["combined"]["HOTA"].as_f64(), Some(0.0));
     assert!(v["combined"]["CLR_FN"].as_i64().unwrap() > 4000);

@@ -80,7 +80,10 @@ pub fn discover(root: &Path, only: Option<&[String]>) -> Result<Vec<SeqDir>> {
             msg: "no sequence found (a sequence is a folder with a seqinfo.ini)".into(),
         });
     }
-    let seqs = dirs.iter().map(|d| SeqDir::open(d)).collect::<Result<Vec<_>>>()?;
+    let seqs = dirs
+        .iter()
+        .map(|d| SeqDir::open(d))
+        .collect::<Result<Vec<_>>>()?;
     match only {
         None => Ok(seqs),
         Some(names) => names
@@ -93,7 +96,10 @@ pub fn discover(root: &Path, only: Option<&[String]>) -> Result<Vec<SeqDir>> {
                         path: root.to_path_buf(),
                         msg: format!(
                             "sequence `{n}` not found; available: {}",
-                            seqs.iter().map(|s| s.name().to_string()).collect::<Vec<_>>().join(", ")
+                            seqs.iter()
+                                .map(|s| s.name().to_string())
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         ),
                     })
             })
@@ -146,9 +152,17 @@ impl FrameSel {
                 let (a, b) = s
                     .split_once("..=")
                     .or_else(|| s.split_once(".."))
-                    .ok_or_else(|| format!("`{s}`: expected all, first-half, second-half or A..B"))?;
-                let a: u32 = a.trim().parse().map_err(|_| format!("`{s}`: `{a}` is not a frame number"))?;
-                let b: u32 = b.trim().parse().map_err(|_| format!("`{s}`: `{b}` is not a frame number"))?;
+                    .ok_or_else(|| {
+                        format!("`{s}`: expected all, first-half, second-half or A..B")
+                    })?;
+                let a: u32 = a
+                    .trim()
+                    .parse()
+                    .map_err(|_| format!("`{s}`: `{a}` is not a frame number"))?;
+                let b: u32 = b
+                    .trim()
+                    .parse()
+                    .map_err(|_| format!("`{s}`: `{b}` is not a frame number"))?;
                 if a < 1 || b < a {
                     return Err(format!("`{s}`: need 1 <= A <= B"));
                 }

@@ -95,9 +95,9 @@ fn decide_numbering(mode: Numbering, first: u32, last: u32, tracks: &[TrackRecor
                 return Numbering::Original;
             }
             let n = last - first + 1;
-            let (lo, hi) = tracks
-                .iter()
-                .fold((u32::MAX, 0), |(lo, hi), r| (lo.min(r.frame), hi.max(r.frame)));
+            let (lo, hi) = tracks.iter().fold((u32::MAX, 0), |(lo, hi), r| {
+                (lo.min(r.frame), hi.max(r.frame))
+            });
             if hi <= n && lo < first {
                 Numbering::FromOne
             } else {
@@ -158,10 +158,13 @@ pub fn eval_records(
             ..*r
         })
         .collect();
-    let data = preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
-        MotError::Invalid(m) => MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display())),
-        e => e,
-    })?;
+    let data =
+        preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
+            MotError::Invalid(m) => {
+                MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display()))
+            }
+            e => e,
+        })?;
     Ok(SeqResult {
         name: gt.seq.name().to_string(),
         metrics: Metrics::eval(&data),

@@ -96,9 +96,21 @@ pub struct TrackRecord {
 pub const PEDESTRIAN: i64 = 1;
 
 const DET_NAMES: ColumnNames = &["frame", "id", "x", "y", "w", "h", "score", "wx", "wy", "wz"];
-const GT17_NAMES: ColumnNames = &["frame", "id", "x", "y", "w", "h", "consider", "class", "visibility"];
+const GT17_NAMES: ColumnNames = &[
+    "frame",
+    "id",
+    "x",
+    "y",
+    "w",
+    "h",
+    "consider",
+    "class",
+    "visibility",
+];
 const GT15_NAMES: ColumnNames = &["frame", "id", "x", "y", "w", "h", "conf", "wx", "wy", "wz"];
-const TRK_NAMES: ColumnNames = &["frame", "id", "x", "y", "w", "h", "conf", "class", "wy", "wz"];
+const TRK_NAMES: ColumnNames = &[
+    "frame", "id", "x", "y", "w", "h", "conf", "class", "wy", "wz",
+];
 
 /// Reads a whole file, transparently gunzipping names ending in `.gz`.
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
@@ -167,7 +179,11 @@ fn check_unique(keys: &mut [(u32, i64, usize)]) -> Result<(), (usize, LineError)
 }
 
 /// Parses detections from bytes (7 or more columns). `seq_length` bounds the frame numbers when known.
-pub fn parse_detections(bytes: &[u8], path: &Path, seq_length: Option<u32>) -> Result<Vec<Detection>> {
+pub fn parse_detections(
+    bytes: &[u8],
+    path: &Path,
+    seq_length: Option<u32>,
+) -> Result<Vec<Detection>> {
     let mut out = Vec::with_capacity(bytes.len() / 40);
     for_each_record(bytes, DET_NAMES, 7, |_, f| {
         need(f, 7, "frame,id,x,y,w,h,score")?;
@@ -212,7 +228,12 @@ pub fn detect_gt_layout(bytes: &[u8]) -> GtLayout {
 }
 
 /// Parses ground truth in the given layout, checking frames against `seq_length` and ids for duplicates.
-pub fn parse_gt(bytes: &[u8], path: &Path, layout: GtLayout, seq_length: Option<u32>) -> Result<Vec<GtRecord>> {
+pub fn parse_gt(
+    bytes: &[u8],
+    path: &Path,
+    layout: GtLayout,
+    seq_length: Option<u32>,
+) -> Result<Vec<GtRecord>> {
     let names = match layout {
         GtLayout::Mot17 => GT17_NAMES,
         GtLayout::Mot15 => GT15_NAMES,
@@ -256,14 +277,22 @@ pub fn parse_gt(bytes: &[u8], path: &Path, layout: GtLayout, seq_length: Option<
 }
 
 /// Reads a `gt.txt`; `layout` None detects it from the column count.
-pub fn load_gt(path: &Path, layout: Option<GtLayout>, seq_length: Option<u32>) -> Result<(Vec<GtRecord>, GtLayout)> {
+pub fn load_gt(
+    path: &Path,
+    layout: Option<GtLayout>,
+    seq_length: Option<u32>,
+) -> Result<(Vec<GtRecord>, GtLayout)> {
     let bytes = read_file(path)?;
     let layout = layout.unwrap_or_else(|| detect_gt_layout(&bytes));
     Ok((parse_gt(&bytes, path, layout, seq_length)?, layout))
 }
 
 /// Parses tracker results (at least 6 columns; conf defaults to 1), rejecting duplicate ids in a frame.
-pub fn parse_tracks(bytes: &[u8], path: &Path, seq_length: Option<u32>) -> Result<Vec<TrackRecord>> {
+pub fn parse_tracks(
+    bytes: &[u8],
+    path: &Path,
+    seq_length: Option<u32>,
+) -> Result<Vec<TrackRecord>> {
     let mut out = Vec::with_capacity(bytes.len() / 40);
     let mut keys = Vec::with_capacity(bytes.len() / 40);
     for_each_record(bytes, TRK_NAMES, 10, |line, f| {
@@ -336,7 +365,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         _ => std::path::PathBuf::from("."),
     };
     std::fs::create_dir_all(&dir).map_err(|e| MotError::io(&dir, e))?;
-    let name = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
@@ -362,7 +394,12 @@ mod tests {
 
     #[test]
     fn detections_7_and_10_columns() {
-        let d = parse_detections(b"2,-1,1,2,3,4,0.9\n1,-1,5,6,7,8,0.5,-1,-1,-1\n", &p(), Some(2)).unwrap();
+        let d = parse_detections(
+            b"2,-1,1,2,3,4,0.9\n1,-1,5,6,7,8,0.5,-1,-1,-1\n",
+            &p(),
+            Some(2),
+        )
+        .unwrap();
         assert_eq!(d.len(), 2);
         assert_eq!(d[0].frame, 1);
         assert_eq!(d[1].bbox, BBox::new(1., 2., 3., 4.));
@@ -392,17 +429,34 @@ mod tests {
     #[test]
     fn write_is_sorted_and_round_trips() {
         let recs = vec![
-            TrackRecord { frame: 2, id: 1, bbox: BBox::new(1.5, 2.0, 3.25, 4.0), score: 1.0 },
-            TrackRecord { frame: 1, id: 7, bbox: BBox::new(-3.0, 0.1, 10.0, 20.0), score: 0.5 },
+            TrackRecord {
+                frame: 2,
+                id: 1,
+                bbox: BBox::new(1.5, 2.0, 3.25, 4.0),
+                score: 1.0,
+            },
+            TrackRecord {
+                frame: 1,
+                id: 7,
+                bbox: BBox::new(-3.0, 0.1, 10.0, 20.0),
+                score: 0.5,
+            },
         ];
         let s = format_tracks(&recs);
-        assert_eq!(s, "1,7,-3,0.1,10,20,0.5,-1,-1,-1\n2,1,1.5,2,3.25,4,1,-1,-1,-1\n");
+        assert_eq!(
+            s,
+            "1,7,-3,0.1,10,20,0.5,-1,-1,-1\n2,1,1.5,2,3.25,4,1,-1,-1,-1\n"
+        );
         let back = parse_tracks(s.as_bytes(), &p(), Some(2)).unwrap();
         assert_eq!(back[0], recs[1]);
         let dir = tempfile::tempdir().unwrap();
         let f = dir.path().join("sub/x.txt");
         write_tracks(&f, &recs).unwrap();
         assert_eq!(std::fs::read_to_string(&f).unwrap(), s);
-        assert_eq!(std::fs::read_dir(f.parent().unwrap()).unwrap().count(), 1, "no temp file left");
+        assert_eq!(
+            std::fs::read_dir(f.parent().unwrap()).unwrap().count(),
+            1,
+            "no temp file left"
+        );
     }
 }

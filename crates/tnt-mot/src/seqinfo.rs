@@ -57,11 +57,18 @@ impl SeqInfo {
         let mut have_len = false;
         for (i, line) in text.lines().enumerate() {
             let line = line.trim();
-            if line.is_empty() || line.starts_with(';') || line.starts_with('#') || line.starts_with('[') {
+            if line.is_empty()
+                || line.starts_with(';')
+                || line.starts_with('#')
+                || line.starts_with('[')
+            {
                 continue;
             }
             let Some((key, value)) = line.split_once('=') else {
-                return Err(err(format!("line {}: expected `key=value`, found `{line}`", i + 1)));
+                return Err(err(format!(
+                    "line {}: expected `key=value`, found `{line}`",
+                    i + 1
+                )));
             };
             let (key, value) = (key.trim(), value.trim());
             let num = |what: &str| -> Result<f64> {
@@ -74,7 +81,10 @@ impl SeqInfo {
             let positive_int = |what: &str| -> Result<u32> {
                 let v = num(what)?;
                 if v.fract() != 0.0 || v < 1.0 || v > u32::MAX as f64 {
-                    return Err(err(format!("line {}: {what}=`{value}` must be a whole number >= 1", i + 1)));
+                    return Err(err(format!(
+                        "line {}: {what}=`{value}` must be a whole number >= 1",
+                        i + 1
+                    )));
                 }
                 Ok(v as u32)
             };
@@ -143,7 +153,8 @@ mod tests {
 
     #[test]
     fn missing_and_bad_keys() {
-        let e = SeqInfo::parse(b"[Sequence]\nname=a\n", Path::new("s/seqinfo.ini"), "a").unwrap_err();
+        let e =
+            SeqInfo::parse(b"[Sequence]\nname=a\n", Path::new("s/seqinfo.ini"), "a").unwrap_err();
         assert!(e.to_string().contains("seqLength"), "{e}");
         assert!(e.to_string().contains("s/seqinfo.ini"), "{e}");
         let e = SeqInfo::parse(b"seqLength=abc\n", Path::new("p"), "a").unwrap_err();

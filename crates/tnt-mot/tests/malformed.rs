@@ -17,10 +17,22 @@ const P: &str = "seq/gt/gt.txt";
 
 #[test]
 fn non_numeric_field() {
-    let (path, line, kind) = line_err(parse_tracks(b"1,1,1,1,1,1,1,-1,-1,-1\n2,1,abc,1,1,1,1,-1,-1,-1\n", Path::new(P), Some(5)));
+    let (path, line, kind) = line_err(parse_tracks(
+        b"1,1,1,1,1,1,1,-1,-1,-1\n2,1,abc,1,1,1,1,-1,-1,-1\n",
+        Path::new(P),
+        Some(5),
+    ));
     assert_eq!((path.as_str(), line), (P, 2));
-    assert!(matches!(&kind, LineError::NotNumeric { column: 3, name: "x", field } if field == "abc"), "{kind:?}");
-    let msg = MotError::Line { path: P.into(), line, kind }.to_string();
+    assert!(
+        matches!(&kind, LineError::NotNumeric { column: 3, name: "x", field } if field == "abc"),
+        "{kind:?}"
+    );
+    let msg = MotError::Line {
+        path: P.into(),
+        line,
+        kind,
+    }
+    .to_string();
     assert_eq!(msg, "seq/gt/gt.txt:2: column 3 (x): `abc` is not a number");
 }
 
@@ -30,7 +42,10 @@ fn nan_and_infinite_values() {
         let text = format!("1,-1,{bad},1,1,1,0.9\n");
         let (_, line, kind) = line_err(parse_detections(text.as_bytes(), Path::new(P), None));
         assert_eq!(line, 1);
-        assert!(matches!(kind, LineError::NonFinite { column: 3, .. }), "{bad}: {kind:?}");
+        assert!(
+            matches!(kind, LineError::NonFinite { column: 3, .. }),
+            "{bad}: {kind:?}"
+        );
         assert!(kind.to_string().contains("not a finite number"));
     }
 }
@@ -39,8 +54,16 @@ fn nan_and_infinite_values() {
 fn non_positive_size() {
     for (w, h) in [("0", "5"), ("5", "-1"), ("-2", "-2")] {
         let text = format!("1,1,0,0,{w},{h},1,1,1\n");
-        let (_, _, kind) = line_err(parse_gt(text.as_bytes(), Path::new(P), GtLayout::Mot17, Some(1)));
-        assert!(matches!(kind, LineError::NonPositiveSize { .. }), "{kind:?}");
+        let (_, _, kind) = line_err(parse_gt(
+            text.as_bytes(),
+            Path::new(P),
+            GtLayout::Mot17,
+            Some(1),
+        ));
+        assert!(
+            matches!(kind, LineError::NonPositiveSize { .. }),
+            "{kind:?}"
+        );
         assert!(kind.to_string().contains("must be > 0"));
     }
 }
@@ -50,11 +73,17 @@ fn frame_outside_sequence() {
     for frame in ["0", "11", "-3"] {
         let text = format!("{frame},1,0,0,1,1,1,-1,-1,-1\n");
         let (_, _, kind) = line_err(parse_tracks(text.as_bytes(), Path::new(P), Some(10)));
-        assert!(matches!(kind, LineError::FrameOutOfRange { seq_length: 10, .. }), "{kind:?}");
+        assert!(
+            matches!(kind, LineError::FrameOutOfRange { seq_length: 10, .. }),
+            "{kind:?}"
+        );
         assert!(kind.to_string().contains("outside 1..=10"));
     }
     let (_, _, kind) = line_err(parse_tracks(b"1.5,1,0,0,1,1\n", Path::new(P), Some(10)));
-    assert!(matches!(kind, LineError::NotInteger { column: 1, .. }), "{kind:?}");
+    assert!(
+        matches!(kind, LineError::NotInteger { column: 1, .. }),
+        "{kind:?}"
+    );
 }
 
 #[test]
@@ -62,32 +91,87 @@ fn duplicated_id_in_a_frame() {
     let text = b"1,4,0,0,1,1,1,-1,-1,-1\n2,4,0,0,1,1,1,-1,-1,-1\n1,5,0,0,1,1,1,-1,-1,-1\n1,4,3,3,1,1,1,-1,-1,-1\n";
     let (path, line, kind) = line_err(parse_tracks(text, Path::new("trk/MOT17-02.txt"), Some(3)));
     assert_eq!((path.as_str(), line), ("trk/MOT17-02.txt", 4));
-    assert_eq!(kind, LineError::DuplicateId { id: 4, frame: 1, first_line: 1 });
-    assert_eq!(kind.to_string(), "id 4 appears twice in frame 1 (first on line 1)");
+    assert_eq!(
+        kind,
+        LineError::DuplicateId {
+            id: 4,
+            frame: 1,
+            first_line: 1
+        }
+    );
+    assert_eq!(
+        kind.to_string(),
+        "id 4 appears twice in frame 1 (first on line 1)"
+    );
     // Ground truth gets the same check.
     let gt = b"1,4,0,0,1,1,1,1,1\n1,4,0,0,1,1,1,1,1\n";
-    assert!(matches!(line_err(parse_gt(gt, Path::new(P), GtLayout::Mot17, None)).2, LineError::DuplicateId { .. }));
+    assert!(matches!(
+        line_err(parse_gt(gt, Path::new(P), GtLayout::Mot17, None)).2,
+        LineError::DuplicateId { .. }
+    ));
 }
 
 #[test]
 fn too_few_columns_and_bad_text() {
     let (_, _, kind) = line_err(parse_detections(b"1,-1,1,2,3,4\n", Path::new(P), None));
-    assert!(matches!(kind, LineError::TooFewColumns { expected: 7, found: 6, .. }), "{kind:?}");
-    let (_, _, kind) = line_err(parse_gt(b"1,1,1,1,1,1,1,1\n", Path::new(P), GtLayout::Mot17, None));
-    assert!(matches!(kind, LineError::TooFewColumns { expected: 9, .. }), "{kind:?}");
-    let (_, line, kind) = line_err(parse_tracks(b"1,1,1,1,1,1\n\xff\xfe,1\n", Path::new(P), None));
+    assert!(
+        matches!(
+            kind,
+            LineError::TooFewColumns {
+                expected: 7,
+                found: 6,
+                ..
+            }
+        ),
+        "{kind:?}"
+    );
+    let (_, _, kind) = line_err(parse_gt(
+        b"1,1,1,1,1,1,1,1\n",
+        Path::new(P),
+        GtLayout::Mot17,
+        None,
+    ));
+    assert!(
+        matches!(kind, LineError::TooFewColumns { expected: 9, .. }),
+        "{kind:?}"
+    );
+    let (_, line, kind) = line_err(parse_tracks(
+        b"1,1,1,1,1,1\n\xff\xfe,1\n",
+        Path::new(P),
+        None,
+    ));
     assert_eq!((line, kind), (2, LineError::NotUtf8));
     let (_, _, kind) = line_err(parse_tracks(b"1,1,1,1,1,1,1,3\n", Path::new(P), None));
-    assert!(matches!(kind, LineError::NonPedestrianClass { class: 3 }), "{kind:?}");
+    assert!(
+        matches!(kind, LineError::NonPedestrianClass { class: 3 }),
+        "{kind:?}"
+    );
 }
 
 #[test]
 fn missing_seqinfo_keys() {
-    let e = SeqInfo::parse(b"[Sequence]\nname=X\nframeRate=30\n", Path::new("X/seqinfo.ini"), "X").unwrap_err();
-    assert_eq!(e.to_string(), "X/seqinfo.ini: missing required key `seqLength` in [Sequence]");
-    let e = SeqInfo::parse(b"[Sequence]\nseqLength=5\n", Path::new("X/seqinfo.ini"), "X").unwrap();
-    assert_eq!(e.image_size().unwrap_err().to_string(), "X/seqinfo.ini: missing key `imWidth` in [Sequence]");
-    let e = SeqInfo::parse(b"[Sequence]\nseqLength\n", Path::new("X/seqinfo.ini"), "X").unwrap_err();
+    let e = SeqInfo::parse(
+        b"[Sequence]\nname=X\nframeRate=30\n",
+        Path::new("X/seqinfo.ini"),
+        "X",
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "X/seqinfo.ini: missing required key `seqLength` in [Sequence]"
+    );
+    let e = SeqInfo::parse(
+        b"[Sequence]\nseqLength=5\n",
+        Path::new("X/seqinfo.ini"),
+        "X",
+    )
+    .unwrap();
+    assert_eq!(
+        e.image_size().unwrap_err().to_string(),
+        "X/seqinfo.ini: missing key `imWidth` in [Sequence]"
+    );
+    let e =
+        SeqInfo::parse(b"[Sequence]\nseqLength\n", Path::new("X/seqinfo.ini"), "X").unwrap_err();
     assert!(e.to_string().contains("expected `key=value`"), "{e}");
 }
 

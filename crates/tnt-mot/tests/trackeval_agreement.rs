@@ -14,7 +14,12 @@ use tnt_mot::{Benchmark, EvalOptions, FrameSel, Metrics, Numbering, Value};
 
 const TOL: f64 = 1e-9;
 
-fn compare(what: &str, ours: &Metrics, want: &serde_json::Map<String, Json>, failures: &mut Vec<String>) {
+fn compare(
+    what: &str,
+    ours: &Metrics,
+    want: &serde_json::Map<String, Json>,
+    failures: &mut Vec<String>,
+) {
     let summary = ours.summary();
     let arrays = [
         ("HOTA", &ours.hota.hota),
@@ -39,7 +44,11 @@ fn compare(what: &str, ours: &Metrics, want: &serde_json::Map<String, Json>, fai
             for (a, e) in list.iter().enumerate() {
                 let e = e.as_f64().unwrap_or(f64::NAN);
                 let exact = key.starts_with("HOTA_");
-                let ok = if exact { arr[a] == e } else { (arr[a] - e).abs() <= TOL };
+                let ok = if exact {
+                    arr[a] == e
+                } else {
+                    (arr[a] - e).abs() <= TOL
+                };
                 if !ok {
                     failures.push(format!("{what}: {key}[{a}] = {} but TrackEval {e}", arr[a]));
                 }
@@ -66,41 +75,78 @@ fn matches_trackeval_on_real_trackers() {
     let data = common::shared_data();
     let fx = common::fixtures();
     let expected: Json = serde_json::from_slice(
-        &std::fs::read(fx.join("trackeval_expected.json")).expect("trackeval_expected.json fixture"),
+        &std::fs::read(fx.join("trackeval_expected.json"))
+            .expect("trackeval_expected.json fixture"),
     )
     .expect("valid JSON");
-    let roots = [("MOT17", data.join("MOT17/train"), Benchmark::Mot17), ("MOT15", data.join("MOT15/train"), Benchmark::Mot15)];
+    let roots = [
+        ("MOT17", data.join("MOT17/train"), Benchmark::Mot17),
+        ("MOT15", data.join("MOT15/train"), Benchmark::Mot15),
+    ];
     let mut failures = Vec::new();
     let mut checked = 0usize;
     for (tracker, per_bench) in expected.as_object().expect("object") {
         for (bench_name, root, bench) in &roots {
-            let Some(splits) = per_bench.get(*bench_name) else { continue };
+            let Some(splits) = per_bench.get(*bench_name) else {
+                continue;
+            };
             let seqs = tnt_mot::discover(root, None).expect("sequences");
             let gts = tnt_mot::eval::load_all_gt(&seqs).expect("gt");
             let tracks: Vec<_> = gts
                 .iter()
                 .map(|g| {
-                    let f = fx.join("trackers").join(tracker).join(format!("{}.txt.gz", g.seq.name()));
-                    parse_tracks(&common::gunzip(&f), &f, Some(g.seq.info.seq_length)).expect("tracker file parses")
+                    let f = fx
+                        .join("trackers")
+                        .join(tracker)
+                        .join(format!("{}.txt.gz", g.seq.name()));
+                    parse_tracks(&common::gunzip(&f), &f, Some(g.seq.info.seq_length))
+                        .expect("tracker file parses")
                 })
                 .collect();
             for (split, want) in splits.as_object().expect("splits") {
                 let sel = FrameSel::parse(split).expect("split name");
-                let opts = EvalOptions { benchmark: Some(*bench), frames: sel, numbering: Numbering::Original };
+                let opts = EvalOptions {
+                    benchmark: Some(*bench),
+                    frames: sel,
+                    numbering: Numbering::Original,
+                };
                 let mut all = Vec::new();
                 for (g, t) in gts.iter().zip(&tracks) {
                     let (a, b) = sel.resolve(g.seq.info.seq_length).unwrap();
                     let r = eval_records(g, t, Path::new("fixture"), &opts, a, b).expect("eval");
                     let w = &want["sequences"][g.seq.name()];
-                    compare(&format!("{tracker}/{split}/{}", g.seq.name()), &r.metrics, w.as_object().expect("seq metrics"), &mut failures);
+                    compare(
+                        &format!("{tracker}/{split}/{}", g.seq.name()),
+                        &r.metrics,
+                        w.as_object().expect("seq metrics"),
+                        &mut failures,
+                    );
                     all.push(r.metrics);
                     checked += 1;
                 }
                 let combined = Metrics::combine(&all);
-                compare(&format!("{tracker}/{split}/COMBINED"), &combined, want["combined"].as_object().expect("combined"), &mut failures);
+                compare(
+                    &format!("{tracker}/{split}/COMBINED"),
+                    &combined,
+                    want["combined"].as_object().expect("combined"),
+                    &mut failures,
+                );
             }
         }
     }
-    assert!(checked >= 5 * 3 * 8, "only {checked} sequence evaluations were checked");
-    assert!(failures.is_empty(), "{} disagreements with TrackEval:\n{}", failures.len(), failures.iter().take(60).cloned().collect::<Vec<_>>().join("\n"));
+    assert!(
+        checked >= 5 * 3 * 8,
+        "only {checked} sequence evaluations were checked"
+    );
+    assert!(
+        failures.is_empty(),
+        "{} disagreements with TrackEval:\n{}",
+        failures.len(),
+        failures
+            .iter()
+            .take(60)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
 }

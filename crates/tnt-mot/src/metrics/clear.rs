@@ -100,7 +100,11 @@ impl Clear {
                 let prev = prev_step[gi as usize];
                 for (j, &tj) in k.iter().enumerate() {
                     let s = sim[i * m + j];
-                    let cont = if prev != NONE && prev == tj { 1000.0 } else { 0.0 };
+                    let cont = if prev != NONE && prev == tj {
+                        1000.0
+                    } else {
+                        0.0
+                    };
                     score.push(if s < THRESHOLD - EPS { 0.0 } else { cont + s });
                 }
             }
@@ -153,7 +157,12 @@ impl Clear {
     }
 
     fn finish(mut self) -> Clear {
-        let (tp, fn_, fp, idsw) = (self.tp as f64, self.fn_ as f64, self.fp as f64, self.idsw as f64);
+        let (tp, fn_, fp, idsw) = (
+            self.tp as f64,
+            self.fn_ as f64,
+            self.fp as f64,
+            self.idsw as f64,
+        );
         let ids = (self.mt + self.ml + self.pt) as f64;
         self.mtr = self.mt as f64 / ids.max(1.0);
         self.mlr = self.ml as f64 / ids.max(1.0);

@@ -2,6 +2,7 @@
 
 use super::assign::Assigner;
 use super::numpy::pairwise_sum;
+use super::pairs::PairIndex;
 use super::preprocess::SeqData;
 use super::similarity::EPS;
 
@@ -102,7 +103,9 @@ impl Hota {
             return res.finish();
         }
         let (ng, nt) = (d.num_gt_ids, d.num_tracker_ids);
-        let mut potential = vec![0.0f64; ng * nt];
+        // Only pairs that overlap somewhere can gain alignment or be matched: index just those.
+        let pairs = PairIndex::build(d, 0.0);
+        let mut potential = vec![0.0f64; pairs.len()];
         let mut gt_count = vec![0.0f64; ng];
         let mut trk_count = vec![0.0f64; nt];
         let mut colsum = Vec::new();
@@ -121,12 +124,16 @@ impl Hota {
                 rowsum.push(pairwise_sum(row));
             }
             for (i, &gi) in g.iter().enumerate() {
-                let prow = &mut potential[gi as usize * nt..(gi as usize + 1) * nt];
                 for (j, &tj) in k.iter().enumerate() {
                     let s = sim[i * m + j];
+                    if s <= 0.0 {
+                        continue; // adds exactly 0 in TrackEval's dense version
+                    }
                     let denom = colsum[j] + rowsum[i] - s;
                     if denom > EPS {
-                        prow[tj as usize] += s / denom;
+                        if let Some(p) = pairs.find(gi, tj) {
+                            potential[p] += s / denom;
+                        }
                     }
                 }
             }
@@ -137,17 +144,18 @@ impl Hota {
                 trk_count[tj as usize] += 1.0;
             }
         }
-        let mut global = potential.clone();
-        for i in 0..ng {
-            for j in 0..nt {
-                let p = potential[i * nt + j];
-                global[i * nt + j] = p / (gt_count[i] + trk_count[j] - p);
-            }
-        }
+        let global: Vec<f64> = (0..pairs.len())
+            .map(|p| {
+                let (i, j) = pairs.ids(p);
+                potential[p] / (gt_count[i] + trk_count[j] - potential[p])
+            })
+            .collect();
 
         let al = alphas();
-        let mut matches: Vec<Vec<f64>> = vec![vec![0.0; ng * nt]; NUM_ALPHAS];
+        // matches[p][a]: frames in which pair p is matched at threshold alpha a.
+        let mut matches: Vec<[u32; NUM_ALPHAS]> = vec![[0; NUM_ALPHAS]; pairs.len()];
         let mut score = Vec::new();
+        let mut pair_of = Vec::new();
         let mut assigner = Assigner::default();
         for ts in d.timesteps() {
             let (g, k, sim) = (ts.gt_ids, ts.trk_ids, ts.sim);
@@ -165,10 +173,17 @@ impl Hota {
             }
             let m = k.len();
             score.clear();
+            pair_of.clear();
             for (i, &gi) in g.iter().enumerate() {
-                let grow = &global[gi as usize * nt..(gi as usize + 1) * nt];
                 for (j, &tj) in k.iter().enumerate() {
-                    score.push(grow[tj as usize] * sim[i * m + j]);
+                    let s = sim[i * m + j];
+                    let p = if s > 0.0 { pairs.find(gi, tj) } else { None };
+                    // TrackEval: global_alignment_score[g, t] * similarity; zero wherever s == 0.
+                    score.push(match p {
+                        Some(p) => global[p] * s,
+                        None => 0.0,
+                    });
+                    pair_of.push(p.unwrap_or(usize::MAX));
                 }
             }
             let (rows, cols) = assigner.maximize(g.len(), m, &score);
@@ -181,7 +196,7 @@ impl Hota {
                     if s >= thr {
                         n += 1;
                         loc += s;
-                        matches[a][g[r] as usize * nt + k[c] as usize] += 1.0;
+                        matches[pair_of[r * m + c]][a] += 1;
                     }
                 }
                 res.tp[a] += n as f64;
@@ -193,18 +208,16 @@ impl Hota {
             }
         }
         for a in 0..NUM_ALPHAS {
-            let mc = &matches[a];
             let (mut sa, mut sre, mut spr) = (0.0, 0.0, 0.0);
-            for i in 0..ng {
-                for j in 0..nt {
-                    let c = mc[i * nt + j];
-                    if c == 0.0 {
-                        continue;
-                    }
-                    sa += c * (c / (gt_count[i] + trk_count[j] - c).max(1.0));
-                    sre += c * (c / gt_count[i].max(1.0));
-                    spr += c * (c / trk_count[j].max(1.0));
+            for (p, mc) in matches.iter().enumerate() {
+                let c = mc[a] as f64;
+                if c == 0.0 {
+                    continue;
                 }
+                let (i, j) = pairs.ids(p);
+                sa += c * (c / (gt_count[i] + trk_count[j] - c).max(1.0));
+                sre += c * (c / gt_count[i].max(1.0));
+                spr += c * (c / trk_count[j].max(1.0));
             }
             let tp = res.tp[a].max(1.0);
             res.ass_a[a] = sa / tp;

@@ -1,6 +1,7 @@
 //! Identity metrics (IDF1, IDR, IDP; Ristani et al. 2016) as TrackEval's `metrics/identity.py` computes them.
 
 use super::assign::Assigner;
+use super::pairs::PairIndex;
 use super::preprocess::SeqData;
 
 /// Identity counts and scores.
@@ -37,7 +38,8 @@ impl Identity {
             return res;
         }
         let (ng, nt) = (d.num_gt_ids, d.num_tracker_ids);
-        let mut potential = vec![0.0f64; ng * nt];
+        let pairs = PairIndex::build(d, THRESHOLD - 1e-12);
+        let mut potential = vec![0.0f64; pairs.len()];
         let mut gt_count = vec![0.0f64; ng];
         let mut trk_count = vec![0.0f64; nt];
         for ts in d.timesteps() {
@@ -45,7 +47,9 @@ impl Identity {
             for (i, &gi) in ts.gt_ids.iter().enumerate() {
                 for (j, &tj) in ts.trk_ids.iter().enumerate() {
                     if ts.sim[i * m + j] >= THRESHOLD {
-                        potential[gi as usize * nt + tj as usize] += 1.0;
+                        if let Some(p) = pairs.find(gi, tj) {
+                            potential[p] += 1.0;
+                        }
                     }
                 }
                 gt_count[gi as usize] += 1.0;
@@ -54,30 +58,43 @@ impl Identity {
                 trk_count[tj as usize] += 1.0;
             }
         }
+        // TrackEval's (G+T) x (G+T) cost fn_mat + fp_mat, built directly; fn and fp are split again below.
         let n = ng + nt;
-        let mut fn_mat = vec![0.0f64; n * n];
-        let mut fp_mat = vec![0.0f64; n * n];
-        for r in 0..n {
-            for c in 0..n {
-                let (f, p) = match (r < ng, c < nt) {
-                    (true, true) => {
-                        let pm = potential[r * nt + c];
-                        (gt_count[r] - pm, trk_count[c] - pm)
-                    }
-                    (true, false) => (if c - nt == r { gt_count[r] } else { BIG }, 0.0),
-                    (false, true) => (0.0, if r - ng == c { trk_count[c] } else { BIG }),
-                    (false, false) => (0.0, 0.0),
-                };
-                fn_mat[r * n + c] = f;
-                fp_mat[r * n + c] = p;
+        let mut cost = vec![0.0f64; n * n];
+        for r in 0..ng {
+            let row = &mut cost[r * n..(r + 1) * n];
+            for (c, v) in row[..nt].iter_mut().enumerate() {
+                *v = gt_count[r] + trk_count[c];
+            }
+            for (c, v) in row[nt..].iter_mut().enumerate() {
+                *v = if c == r { gt_count[r] } else { BIG };
             }
         }
-        let cost: Vec<f64> = fn_mat.iter().zip(&fp_mat).map(|(a, b)| a + b).collect();
+        for p in 0..pairs.len() {
+            let (r, c) = pairs.ids(p);
+            let pm = potential[p];
+            cost[r * n + c] = (gt_count[r] - pm) + (trk_count[c] - pm);
+        }
+        for t in 0..nt {
+            let row = &mut cost[(ng + t) * n..(ng + t + 1) * n];
+            for (c, v) in row[..nt].iter_mut().enumerate() {
+                *v = if c == t { trk_count[c] } else { BIG };
+            }
+        }
         let (rows, cols) = Assigner::default().minimize(n, n, &cost);
         let (mut idfn, mut idfp) = (0.0, 0.0);
         for (&r, &c) in rows.iter().zip(&cols) {
-            idfn += fn_mat[r * n + c];
-            idfp += fp_mat[r * n + c];
+            let (f, p) = match (r < ng, c < nt) {
+                (true, true) => {
+                    let pm = pairs.find(r as u32, c as u32).map_or(0.0, |p| potential[p]);
+                    (gt_count[r] - pm, trk_count[c] - pm)
+                }
+                (true, false) => (if c - nt == r { gt_count[r] } else { BIG }, 0.0),
+                (false, true) => (0.0, if r - ng == c { trk_count[c] } else { BIG }),
+                (false, false) => (0.0, 0.0),
+            };
+            idfn += f;
+            idfp += p;
         }
         res.idfn = idfn as i64;
         res.idfp = idfp as i64;

@@ -6,6 +6,7 @@ pub mod count;
 pub mod hota;
 pub mod identity;
 pub mod numpy;
+pub mod pairs;
 pub mod preprocess;
 pub mod similarity;
 
@@ -149,7 +150,14 @@ impl Metrics {
         for (name, arr, int) in arrays {
             for (a, v) in arr.iter().enumerate() {
                 let label = format!("{name}___{}", 5 * (a + 1));
-                out.push((label, if int { Value::Int(*v as i64) } else { Value::Float(*v) }));
+                out.push((
+                    label,
+                    if int {
+                        Value::Int(*v as i64)
+                    } else {
+                        Value::Float(*v)
+                    },
+                ));
             }
         }
         out
@@ -157,6 +165,9 @@ impl Metrics {
 
     /// Looks up one scalar by its TrackEval name.
     pub fn get(&self, name: &str) -> Option<Value> {
-        self.summary().into_iter().find(|(n, _)| *n == name).map(|(_, v)| v)
+        self.summary()
+            .into_iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v)
     }
 }

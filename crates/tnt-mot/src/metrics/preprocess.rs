@@ -110,13 +110,21 @@ fn relabel(raw: &[i64], out: &mut Vec<u32>) -> usize {
     uniq.sort_unstable();
     uniq.dedup();
     out.clear();
-    out.extend(raw.iter().map(|id| uniq.binary_search(id).unwrap_or(0) as u32));
+    out.extend(
+        raw.iter()
+            .map(|id| uniq.binary_search(id).unwrap_or(0) as u32),
+    );
     uniq.len()
 }
 
 /// Preprocesses one sequence. `gt` and `trk` are sorted by frame (file order within a frame) with frames
 /// in `1..=num_timesteps`.
-pub fn preprocess(gt: &[GtRecord], trk: &[TrackRecord], num_timesteps: usize, bench: Benchmark) -> Result<SeqData> {
+pub fn preprocess(
+    gt: &[GtRecord],
+    trk: &[TrackRecord],
+    num_timesteps: usize,
+    bench: Benchmark,
+) -> Result<SeqData> {
     let goff = frame_ranges(gt, num_timesteps, |r| r.frame - 1);
     let toff = frame_ranges(trk, num_timesteps, |r| r.frame - 1);
     let distractors = bench.distractor_classes();
@@ -161,7 +169,11 @@ pub fn preprocess(gt: &[GtRecord], trk: &[TrackRecord], num_timesteps: usize, be
             // Only a distractor can cause a removal, so frames without one skip the assignment.
             if g.iter().any(|r| distractors.contains(&r.class)) {
                 matching.clear();
-                matching.extend(sim_full.iter().map(|&s| if s < 0.5 - EPS { 0.0 } else { s }));
+                matching.extend(
+                    sim_full
+                        .iter()
+                        .map(|&s| if s < 0.5 - EPS { 0.0 } else { s }),
+                );
                 let (rows, cols) = assigner.maximize(ng, nt, &matching);
                 for (&r, &c) in rows.iter().zip(&cols) {
                     if matching[r * nt + c] > EPS && distractors.contains(&g[r].class) {
@@ -172,7 +184,10 @@ pub fn preprocess(gt: &[GtRecord], trk: &[TrackRecord], num_timesteps: usize, be
         }
 
         keep_gt.clear();
-        keep_gt.extend(g.iter().map(|r| r.consider && (!classes_apply || r.class == PEDESTRIAN)));
+        keep_gt.extend(
+            g.iter()
+                .map(|r| r.consider && (!classes_apply || r.class == PEDESTRIAN)),
+        );
         for (gi, gr) in g.iter().enumerate() {
             if keep_gt[gi] {
                 raw_gt_ids.push(gr.id);
