@@ -150,3 +150,40 @@ fn matches_trackeval_on_real_trackers() {
             .join("\n")
     );
 }
+
+/// Hand-made sequences for the paths real trackers never take: ground truth that preprocessing
+/// empties (consider=0 and a distractor-matched box), an empty tracker file, frames with gt but no
+/// tracker boxes and the reverse (TrackEval keeps the previous-frame state across them), identity
+/// switches, fragmentations and a non-pedestrian gt class. Expectations from TrackEval 1.3.0.
+#[test]
+fn matches_trackeval_on_edge_cases() {
+    let dir = common::fixtures().join("edge");
+    let want: Json =
+        serde_json::from_slice(&std::fs::read(dir.join("expected.json")).unwrap()).unwrap();
+    let seqs = tnt_mot::discover(&dir.join("gt"), None).unwrap();
+    let gts = tnt_mot::eval::load_all_gt(&seqs).unwrap();
+    let res = tnt_mot::evaluate(
+        &gts,
+        &[dir.join("trk/edge")],
+        &EvalOptions::default(),
+        &|| {},
+    )
+    .unwrap();
+    let mut failures = Vec::new();
+    for s in &res[0].sequences {
+        compare(
+            &s.name,
+            &s.metrics,
+            want["sequences"][&s.name].as_object().unwrap(),
+            &mut failures,
+        );
+    }
+    compare(
+        "COMBINED",
+        &res[0].combined,
+        want["combined"].as_object().unwrap(),
+        &mut failures,
+    );
+    assert_eq!(res[0].sequences.len(), 3);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
