@@ -1,0 +1,130 @@
+//! Every tracker parameter, with the original TNT defaults, loadable from TOML and overridable as `key=value`.
+
+use serde::{Deserialize, Serialize};
+
+/// How frame-to-frame matches are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Matcher {
+    /// Repeatedly take the global best IoU (the original code).
+    Greedy,
+    /// Optimal assignment (Hungarian).
+    Hungarian,
+}
+
+/// Which edge cost the clustering uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CostKind {
+    /// TrackletNet connectivity, log((1-p)/p).
+    Trackletnet,
+    /// A hand-made motion cost (extrapolation error, size change, gap length).
+    Motion,
+}
+
+/// Which clustering moves are enabled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Moves {
+    /// Assign, merge, split, switch and break.
+    All,
+    /// Assign only.
+    Assign,
+}
+
+/// Tracker configuration (the `[tracker]` of a TOML file). Defaults follow the original TNT code.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrackerConfig {
+    /// Keep detections with score > this.
+    pub det_thresh: f64,
+    /// Containment suppression: drop the lower-scored box when intersection / area of either exceeds this (>= 1 disables).
+    pub merge_iou: f64,
+    /// Frame-to-frame association needs IoU >= this.
+    pub iou_thresh: f64,
+    /// Greedy (original) or Hungarian frame-to-frame matching.
+    pub matcher: Matcher,
+    /// Frames of history (besides the current one) for constant-velocity prediction.
+    pub linear_pred_frames: usize,
+    /// Minimum appearance cosine similarity for a frame-to-frame match (used when embeddings exist).
+    pub appearance_gate: f64,
+    /// Drop tracklets shorter than this ...
+    pub min_len: usize,
+    /// ... unless their best detection score is at least this.
+    pub min_len_score: f64,
+    /// Largest gap (frames, strict) between neighbouring tracklets.
+    pub max_gap: u32,
+    /// Temporal IoU above which overlapping tracklets conflict.
+    pub overlap_tiou: f64,
+    /// Overlap length (frames) above which tracklets conflict.
+    pub max_overlap: u32,
+    /// Spatial gate for neighbours, in units of the smaller box side.
+    pub search_radius: f64,
+    /// Frames per tracklet used to fit the motion line at the gap.
+    pub gate_fit_frames: usize,
+    /// Edge cost source.
+    pub cost: CostKind,
+    /// Per-cluster cost bias b.
+    pub cost_bias: f64,
+    /// Maximum clustering passes.
+    pub passes: usize,
+    /// Enabled moves.
+    pub moves: Moves,
+    /// Interpolate missing frames inside each trajectory.
+    pub interpolate: bool,
+    /// Largest gap to interpolate (frames).
+    pub max_interp_gap: u32,
+    /// Moving-average half window for smoothing (0 = off; the original uses 2).
+    pub smooth: usize,
+    /// Drop output trajectories with fewer boxes than this.
+    pub min_track_len: usize,
+    /// Noise on interpolated gap rows of TrackletNet windows (the original adds it; 0 = deterministic).
+    pub gap_noise: bool,
+    /// Seed for everything random.
+    pub seed: u64,
+    /// TrackletNet scoring batch size.
+    pub batch_size: usize,
+    /// Hand-made motion cost: bias.
+    pub motion_bias: f64,
+    /// Hand-made motion cost: weight of the normalised extrapolation error.
+    pub motion_err_weight: f64,
+    /// Hand-made motion cost: weight of |log| height ratio.
+    pub motion_size_weight: f64,
+    /// Hand-made motion cost: weight of gap / max_gap.
+    pub motion_gap_weight: f64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        TrackerConfig {
+            det_thresh: 0.0,
+            merge_iou: 0.7,
+            iou_thresh: 0.5,
+            matcher: Matcher::Greedy,
+            linear_pred_frames: 5,
+            appearance_gate: 0.0,
+            min_len: 5,
+            min_len_score: 1.0,
+            max_gap: 45,
+            overlap_tiou: 0.1,
+            max_overlap: 4,
+            search_radius: 1.0,
+            gate_fit_frames: 10,
+            cost: CostKind::Trackletnet,
+            cost_bias: 0.0,
+            passes: 20,
+            moves: Moves::All,
+            interpolate: true,
+            max_interp_gap: 1000,
+            smooth: 0,
+            min_track_len: 1,
+            gap_noise: false,
+            seed: 0,
+            batch_size: 1024,
+            motion_bias: 3.0,
+            motion_err_weight: 6.0,
+            motion_size_weight: 4.0,
+            motion_gap_weight: 2.0,
+        }
+    }
+}

@@ -1,0 +1,22 @@
+//! `tnt-track`: the TrackletNet Tracker's stages, from public detections to trajectories.
+//!
+//! detections → [`tracklet`] (frame-to-frame links behind a [`motion::MotionModel`]) → [`graph`]
+//! (neighbours and conflicts) → [`cost`] (one cost per edge, computed up front) → [`cluster`]
+//! (five-move greedy search) → [`trajectory`] (interpolation, MOTChallenge records).
+#![warn(missing_docs)]
+
+pub mod cluster;
+pub mod config;
+pub mod cost;
+pub mod detections;
+pub mod graph;
+pub mod motion;
+pub mod pipeline;
+pub mod rng;
+pub mod synthetic;
+pub mod tracklet;
+pub mod trajectory;
+pub mod window;
+
+pub use config::TrackerConfig;
+pub use pipeline::{track, RunStats, Sequence, TrackOutput};

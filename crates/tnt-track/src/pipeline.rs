@@ -1,0 +1,113 @@
+//! One sequence, end to end: filter detections, link tracklets, build the graph, score every edge once,
+//! cluster, and write trajectories.
+
+use std::time::Instant;
+
+use tnt_mot::{Detection, TrackRecord};
+
+use crate::cluster::{cluster, ClusterStats};
+use crate::config::TrackerConfig;
+use crate::cost::EdgeScorer;
+use crate::detections::prepare;
+use crate::graph::build;
+use crate::motion::MotionModel;
+use crate::tracklet::{generate, AppearanceSim, Tracklet};
+
+/// Sizes and stage timings of one run.
+#[derive(Debug, Clone, Default)]
+pub struct RunStats {
+    /// Frames tracked.
+    pub frames: u32,
+    /// Detections kept after filtering.
+    pub detections: usize,
+    /// Tracklets.
+    pub tracklets: usize,
+    /// Graph edges scored.
+    pub edges: usize,
+    /// Output trajectories.
+    pub trajectories: usize,
+    /// Clustering statistics.
+    pub clustering: ClusterStats,
+    /// Seconds in tracklet generation.
+    pub t_tracklets: f64,
+    /// Seconds building the graph.
+    pub t_graph: f64,
+    /// Seconds scoring edges.
+    pub t_costs: f64,
+    /// Seconds clustering.
+    pub t_cluster: f64,
+}
+
+/// Inputs that stay fixed for one sequence.
+pub struct Sequence<'a> {
+    /// All detections of the sequence (original frame numbers).
+    pub detections: &'a [Detection],
+    /// First frame to track (1-based, original numbering).
+    pub first: u32,
+    /// Last frame to track.
+    pub last: u32,
+    /// Image size, for clipping.
+    pub image: Option<(f64, f64)>,
+}
+
+/// The result of tracking one sequence.
+pub struct TrackOutput {
+    /// Output boxes in the original frame numbering.
+    pub records: Vec<TrackRecord>,
+    /// The tracklets (frames renumbered from 1 at `first`).
+    pub tracklets: Vec<Tracklet>,
+    /// Sizes and timings.
+    pub stats: RunStats,
+}
+
+/// Tracks frames `first..=last` of a sequence as if it began at `first`.
+pub fn track(
+    seq: &Sequence,
+    cfg: &TrackerConfig,
+    scorer: &dyn EdgeScorer,
+    motion: &dyn MotionModel,
+    appearance: &dyn AppearanceSim,
+) -> Result<TrackOutput, String> {
+    let len = seq.last + 1 - seq.first;
+    let shift = seq.first - 1;
+    let local: Vec<Detection> = seq
+        .detections
+        .iter()
+        .filter(|d| d.frame >= seq.first && d.frame <= seq.last)
+        .map(|d| Detection {
+            frame: d.frame - shift,
+            ..*d
+        })
+        .collect();
+    let mut stats = RunStats {
+        frames: len,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let (dets, off) = prepare(&local, len, cfg.det_thresh, cfg.merge_iou, seq.image);
+    stats.detections = dets.len();
+    let tracklets = generate(&dets, &off, len, motion, appearance, cfg);
+    stats.tracklets = tracklets.len();
+    let t1 = Instant::now();
+    let graph = build(&tracklets, cfg);
+    stats.edges = graph.edges.len();
+    let t2 = Instant::now();
+    let costs = scorer.costs(&tracklets, &graph)?;
+    let t3 = Instant::now();
+    let (clusters, cstats) = cluster(&tracklets, &graph, &costs, cfg);
+    let t4 = Instant::now();
+    let mut records = crate::trajectory::trajectories(&tracklets, &clusters, cfg, shift);
+    // Sources index the filtered local list; map them back is not needed for output.
+    records.sort_by_key(|r| (r.frame, r.id));
+    stats.trajectories = clusters.len();
+    stats.clustering = cstats;
+    stats.t_tracklets = (t1 - t0).as_secs_f64();
+    stats.t_graph = (t2 - t1).as_secs_f64();
+    stats.t_costs = (t3 - t2).as_secs_f64();
+    stats.t_cluster = (t4 - t3).as_secs_f64();
+    Ok(TrackOutput {
+        records,
+        tracklets,
+        stats,
+    })
+}

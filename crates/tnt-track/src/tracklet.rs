@@ -1,0 +1,280 @@
+//! Tracklets: runs of detections linked frame to frame by predicted-box IoU with a high threshold
+//! (reference section 6.2). A tracklet ends at its first missed frame.
+
+use tnt_mot::BBox;
+
+use crate::config::{Matcher, TrackerConfig};
+use crate::detections::Det;
+use crate::motion::MotionModel;
+
+/// A tracklet: consecutive frames `start..=end`, one box each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tracklet {
+    /// First frame.
+    pub start: u32,
+    /// Boxes of frames `start, start+1, ...`.
+    pub boxes: Vec<BBox>,
+    /// Detection scores, per frame.
+    pub scores: Vec<f64>,
+    /// Source detection index, per frame (for appearance embeddings).
+    pub sources: Vec<usize>,
+}
+
+impl Tracklet {
+    /// Last frame.
+    pub fn end(&self) -> u32 {
+        self.start + self.boxes.len() as u32 - 1
+    }
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.boxes.len()
+    }
+    /// Whether it has no frames (never true for generated tracklets).
+    pub fn is_empty(&self) -> bool {
+        self.boxes.is_empty()
+    }
+    /// The box at `frame`, if covered.
+    pub fn at(&self, frame: u32) -> Option<&BBox> {
+        frame
+            .checked_sub(self.start)
+            .and_then(|i| self.boxes.get(i as usize))
+    }
+    /// Highest detection score.
+    pub fn max_score(&self) -> f64 {
+        self.scores
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Plain IoU of two boxes.
+pub fn iou(a: &BBox, b: &BBox) -> f64 {
+    let iw = (a.x2().min(b.x2()) - a.x.max(b.x)).max(0.0);
+    let ih = (a.y2().min(b.y2()) - a.y.max(b.y)).max(0.0);
+    let inter = iw * ih;
+    let union = a.area() + b.area() - inter;
+    if union <= 0.0 {
+        0.0
+    } else {
+        inter / union
+    }
+}
+
+/// Matches rows to columns of a row-major score matrix, keeping pairs with score >= `thresh`.
+pub fn associate(
+    scores: &[f64],
+    nr: usize,
+    nc: usize,
+    thresh: f64,
+    matcher: Matcher,
+) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    if nr == 0 || nc == 0 {
+        return out;
+    }
+    match matcher {
+        Matcher::Greedy => {
+            let mut s = scores.to_vec();
+            loop {
+                let (mut best, mut bi) = (f64::NEG_INFINITY, usize::MAX);
+                for (i, &v) in s.iter().enumerate() {
+                    if v > best {
+                        best = v;
+                        bi = i;
+                    }
+                }
+                if bi == usize::MAX || best < thresh {
+                    break;
+                }
+                let (r, c) = (bi / nc, bi % nc);
+                out.push((r, c));
+                for j in 0..nc {
+                    s[r * nc + j] = f64::NEG_INFINITY;
+                }
+                for i in 0..nr {
+                    s[i * nc + c] = f64::NEG_INFINITY;
+                }
+            }
+        }
+        Matcher::Hungarian => {
+            let cost: Vec<f64> = scores
+                .iter()
+                .map(|&v| if v >= thresh { -v } else { 0.0 })
+                .collect();
+            if let Ok((rows, cols)) = lsap::solve(nr, nc, &cost, false) {
+                for (r, c) in rows.into_iter().zip(cols) {
+                    if scores[r * nc + c] >= thresh {
+                        out.push((r, c));
+                    }
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
+/// Appearance lookup for association: cosine similarity of two detections' embeddings, if any.
+pub trait AppearanceSim: Sync {
+    /// Cosine similarity of detections `a` and `b` (indices into the detection file), or None.
+    fn similarity(&self, a: usize, b: usize) -> Option<f64>;
+}
+
+/// No appearance: association by motion and IoU alone.
+pub struct NoAppearance;
+
+impl AppearanceSim for NoAppearance {
+    fn similarity(&self, _: usize, _: usize) -> Option<f64> {
+        None
+    }
+}
+
+/// Links filtered detections (grouped by frame via `off`, frames `1..=len`) into tracklets.
+pub fn generate(
+    dets: &[Det],
+    off: &[usize],
+    len: u32,
+    motion: &dyn MotionModel,
+    appearance: &dyn AppearanceSim,
+    cfg: &TrackerConfig,
+) -> Vec<Tracklet> {
+    let mut done: Vec<Tracklet> = Vec::new();
+    let mut active: Vec<Tracklet> = Vec::new();
+    let mut scores = Vec::new();
+    let mut preds = Vec::new();
+    for f in 1..=len {
+        let cur = &dets[off[f as usize]..off[f as usize + 1]];
+        preds.clear();
+        preds.extend(active.iter().map(|t| motion.predict(&t.boxes, f - 1)));
+        scores.clear();
+        for (ti, p) in preds.iter().enumerate() {
+            let last = *active[ti].sources.last().unwrap_or(&0);
+            for d in cur {
+                let mut s = iou(p, &d.bbox);
+                if s > 0.0 && cfg.appearance_gate > 0.0 {
+                    if let Some(sim) = appearance.similarity(last, d.source) {
+                        if sim < cfg.appearance_gate {
+                            s = 0.0;
+                        }
+                    }
+                }
+                scores.push(s);
+            }
+        }
+        let matches = associate(
+            &scores,
+            active.len(),
+            cur.len(),
+            cfg.iou_thresh,
+            cfg.matcher,
+        );
+        let mut taken = vec![false; cur.len()];
+        let mut next = Vec::with_capacity(cur.len());
+        let mut alive = vec![false; active.len()];
+        for &(ti, di) in &matches {
+            alive[ti] = true;
+            taken[di] = true;
+        }
+        for (ti, mut t) in active.drain(..).enumerate() {
+            if alive[ti] {
+                let di = matches.iter().find(|m| m.0 == ti).map(|m| m.1).unwrap_or(0);
+                let d = &cur[di];
+                t.boxes.push(d.bbox);
+                t.scores.push(d.score);
+                t.sources.push(d.source);
+                next.push(t);
+            } else {
+                done.push(t);
+            }
+        }
+        for (di, d) in cur.iter().enumerate() {
+            if !taken[di] {
+                next.push(Tracklet {
+                    start: f,
+                    boxes: vec![d.bbox],
+                    scores: vec![d.score],
+                    sources: vec![d.source],
+                });
+            }
+        }
+        active = next;
+    }
+    done.extend(active);
+    done.retain(|t| t.len() >= cfg.min_len || t.max_score() >= cfg.min_len_score);
+    done.sort_by(|a, b| (a.start, a.end(), a.sources[0]).cmp(&(b.start, b.end(), b.sources[0])));
+    done
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::ConstantVelocity;
+
+    fn det(frame: u32, x: f64, src: usize) -> Det {
+        Det {
+            frame,
+            bbox: BBox::new(x, 10.0, 20.0, 40.0),
+            score: 0.9,
+            source: src,
+        }
+    }
+
+    #[test]
+    fn links_moving_boxes_and_breaks_at_a_miss() {
+        // Object A moves right 5 px/frame over frames 1..=6 but is missed at frame 4;
+        // object B is static over frames 1..=6.
+        let mut dets = Vec::new();
+        let mut off = vec![0; 8];
+        let mut src = 0;
+        for f in 1..=6u32 {
+            off[f as usize] = dets.len();
+            if f != 4 {
+                dets.push(det(f, 5.0 * f as f64, src));
+                src += 1;
+            }
+            dets.push(det(f, 300.0, src));
+            src += 1;
+        }
+        off[7] = dets.len();
+        let cfg = TrackerConfig {
+            min_len: 1,
+            ..Default::default()
+        };
+        let t = generate(
+            &dets,
+            &off,
+            6,
+            &ConstantVelocity { frames: 5 },
+            &NoAppearance,
+            &cfg,
+        );
+        let spans: Vec<(u32, u32)> = t.iter().map(|t| (t.start, t.end())).collect();
+        assert_eq!(spans, vec![(1, 3), (1, 6), (5, 6)]);
+        let cfg5 = TrackerConfig::default();
+        let t = generate(
+            &dets,
+            &off,
+            6,
+            &ConstantVelocity { frames: 5 },
+            &NoAppearance,
+            &cfg5,
+        );
+        assert_eq!(
+            t.len(),
+            1,
+            "short tracklets below 5 frames with score < 1 are dropped"
+        );
+    }
+
+    #[test]
+    fn greedy_and_hungarian() {
+        // Greedy takes 0.9 first; Hungarian maximises the total.
+        let s = [0.9, 0.8, 0.85, 0.0];
+        assert_eq!(associate(&s, 2, 2, 0.5, Matcher::Greedy), vec![(0, 0)]);
+        assert_eq!(
+            associate(&s, 2, 2, 0.5, Matcher::Hungarian),
+            vec![(0, 1), (1, 0)]
+        );
+    }
+}

@@ -1,0 +1,269 @@
+//! TrackletNet input windows (reference section 2): a pair of tracklets laid out on a T-frame window of
+//! feature rows (normalised centre x, centre y, width, height, then appearance rows), two binary masks,
+//! and the gap between them filled by linear interpolation.
+
+use tnt_mot::BBox;
+
+use crate::rng::Rng;
+use crate::tracklet::Tracklet;
+
+/// Per-frame feature rows of one tracklet, frame-major (`len x rows`).
+#[derive(Debug, Clone)]
+pub struct TrackFeatures {
+    /// First frame.
+    pub start: u32,
+    /// Rows per frame.
+    pub rows: usize,
+    /// `len * rows` values.
+    pub values: Vec<f32>,
+}
+
+impl TrackFeatures {
+    /// Number of frames.
+    pub fn len(&self) -> usize {
+        self.values.len() / self.rows.max(1)
+    }
+    /// Whether there are no frames.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+    /// Last frame.
+    pub fn end(&self) -> u32 {
+        self.start + self.len() as u32 - 1
+    }
+    fn frame(&self, f: u32) -> &[f32] {
+        let k = (f - self.start) as usize;
+        &self.values[k * self.rows..(k + 1) * self.rows]
+    }
+}
+
+/// Location rows of a box: centre x / W, centre y / H, w / W, h / H.
+pub fn location_rows(b: &BBox, image: (f64, f64)) -> [f32; 4] {
+    let (w, h) = image;
+    [
+        ((b.x + b.w / 2.0) / w) as f32,
+        ((b.y + b.h / 2.0) / h) as f32,
+        (b.w / w) as f32,
+        (b.h / h) as f32,
+    ]
+}
+
+/// Builds a tracklet's feature rows; `appearance(source, out)` writes `d` appearance values for a detection.
+pub fn track_features(
+    t: &Tracklet,
+    image: (f64, f64),
+    d: usize,
+    appearance: &dyn Fn(usize, &mut [f32]),
+) -> TrackFeatures {
+    let rows = 4 + d;
+    let mut values = vec![0.0f32; t.len() * rows];
+    for (k, b) in t.boxes.iter().enumerate() {
+        let r = &mut values[k * rows..(k + 1) * rows];
+        r[..4].copy_from_slice(&location_rows(b, image));
+        if d > 0 {
+            appearance(t.sources[k], &mut r[4..]);
+        }
+    }
+    TrackFeatures {
+        start: t.start,
+        rows,
+        values,
+    }
+}
+
+/// Where the window is placed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Placement {
+    /// Tracking: the original `comb_cost` rules (whole pair if it fits, else around the gap).
+    Inference,
+    /// Training: the window starts at the first tracklet's first frame.
+    Train,
+}
+
+/// A batch of windows in TrackletNet's input layout: features `[B, rows, T]`, masks `[B, 2, T]`.
+#[derive(Debug, Clone, Default)]
+pub struct WindowBatch {
+    /// Rows per window (4 + d).
+    pub rows: usize,
+    /// Window length T.
+    pub t: usize,
+    /// `B * rows * T` values, row-major per window.
+    pub features: Vec<f32>,
+    /// `B * 2 * T` mask values.
+    pub masks: Vec<f32>,
+    /// Labels (0 same object, 1 different), for training.
+    pub labels: Vec<u8>,
+}
+
+impl WindowBatch {
+    /// An empty batch for windows of `rows x t`.
+    pub fn new(rows: usize, t: usize) -> WindowBatch {
+        WindowBatch {
+            rows,
+            t,
+            ..Default::default()
+        }
+    }
+    /// Number of windows.
+    pub fn len(&self) -> usize {
+        self.features.len() / (self.rows * self.t).max(1)
+    }
+    /// Whether empty.
+    pub fn is_empty(&self) -> bool {
+        self.features.is_empty()
+    }
+
+    /// Appends the window of the pair (`a` ends first). `noise` adds the original's gap noise.
+    pub fn push(
+        &mut self,
+        a: &TrackFeatures,
+        b: &TrackFeatures,
+        placement: Placement,
+        noise: Option<&mut Rng>,
+    ) {
+        let (t, rows) = (self.t, self.rows);
+        let (s1, e1, s2, e2) = (
+            a.start as i64,
+            a.end() as i64,
+            b.start as i64,
+            b.end() as i64,
+        );
+        let half = (t / 2) as i64;
+        let ws = match placement {
+            Placement::Train => s1,
+            Placement::Inference => {
+                let lo = s1.min(s2);
+                let hi = e1.max(e2);
+                if hi - lo + 1 <= t as i64 {
+                    lo
+                } else {
+                    let mid = (e1 + s2).div_euclid(2);
+                    let a1 = (e1.min(mid) - s1 + 1).max(0);
+                    let a2 = (e2 - s2.max(mid + 1) + 1).max(0);
+                    if a1 >= half && a2 <= half {
+                        e2 - t as i64 + 1
+                    } else if a1 <= half && a2 >= half {
+                        s1
+                    } else {
+                        mid - (half - 1)
+                    }
+                }
+            }
+        };
+        let base_f = self.features.len();
+        self.features.resize(base_f + rows * t, 0.0);
+        let base_m = self.masks.len();
+        self.masks.resize(base_m + 2 * t, 0.0);
+        let (feat, masks) = (&mut self.features[base_f..], &mut self.masks[base_m..]);
+        let mut last1: Option<usize> = None;
+        let mut first2: Option<usize> = None;
+        for (which, tf) in [(0usize, a), (1usize, b)] {
+            let from = (tf.start as i64).max(ws);
+            let to = (tf.end() as i64).min(ws + t as i64 - 1);
+            for f in from..=to {
+                let k = (f - ws) as usize;
+                let v = tf.frame(f as u32);
+                for r in 0..rows {
+                    feat[r * t + k] = v[r];
+                }
+                masks[which * t + k] = 1.0;
+                if which == 0 {
+                    last1 = Some(k);
+                } else if first2.is_none() {
+                    first2 = Some(k);
+                }
+            }
+        }
+        let (Some(p), Some(q)) = (last1, first2) else {
+            return;
+        };
+        if q <= p + 1 {
+            return;
+        }
+        let mut rng = noise;
+        for r in 0..rows {
+            let row = &mut feat[r * t..(r + 1) * t];
+            let (va, vb) = (row[p], row[q]);
+            let sigma = if rng.is_some() {
+                0.5 * (masked_std(row, &masks[..t]) + masked_std(row, &masks[t..]))
+            } else {
+                0.0
+            };
+            for k in p + 1..q {
+                let f = (k - p) as f32 / (q - p) as f32;
+                let mut v = va + (vb - va) * f;
+                if let Some(g) = rng.as_deref_mut() {
+                    v += (sigma as f64 * g.normal()) as f32;
+                }
+                row[k] = v;
+            }
+        }
+    }
+}
+
+fn masked_std(row: &[f32], mask: &[f32]) -> f32 {
+    let (mut n, mut s, mut s2) = (0.0f64, 0.0f64, 0.0f64);
+    for (v, m) in row.iter().zip(mask) {
+        if *m > 0.0 {
+            n += 1.0;
+            s += *v as f64;
+            s2 += (*v as f64) * (*v as f64);
+        }
+    }
+    if n < 1.0 {
+        return 0.0;
+    }
+    let mean = s / n;
+    ((s2 / n - mean * mean).max(0.0)).sqrt() as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf(start: u32, n: usize, v0: f32) -> TrackFeatures {
+        TrackFeatures {
+            start,
+            rows: 4,
+            values: (0..n * 4).map(|i| v0 + (i / 4) as f32).collect(),
+        }
+    }
+
+    #[test]
+    fn placement_masks_and_gap_fill() {
+        let mut w = WindowBatch::new(4, 64);
+        // 10 frames, gap of 5, 10 frames: fits the window, starting at frame 1.
+        w.push(
+            &tf(1, 10, 0.0),
+            &tf(16, 10, 15.0),
+            Placement::Inference,
+            None,
+        );
+        assert_eq!(w.len(), 1);
+        let m = &w.masks;
+        assert_eq!(m[..10], [1.0; 10]);
+        assert_eq!(m[10..64], [0.0; 54]);
+        assert_eq!(m[64 + 15..64 + 25], [1.0; 10]);
+        // Row 0 goes 0..9 then the gap ramps 9 -> 15 over frames 11..15 (indices 10..14).
+        let row0 = &w.features[..64];
+        assert_eq!(row0[9], 9.0);
+        assert_eq!(row0[12], 12.0);
+        assert_eq!(row0[15], 15.0);
+        assert_eq!(row0[30], 0.0, "after the second tracklet stays zero");
+    }
+
+    #[test]
+    fn long_pairs_centre_on_the_gap() {
+        let mut w = WindowBatch::new(4, 64);
+        w.push(
+            &tf(1, 100, 0.0),
+            &tf(111, 100, 0.0),
+            Placement::Inference,
+            None,
+        );
+        // mid = (100 + 111) / 2 = 105: window 74..137; tracklet 1 fills 74..100 (27 frames).
+        let m = &w.masks;
+        assert_eq!(m[..64].iter().sum::<f32>(), 27.0);
+        assert_eq!(m[64..].iter().sum::<f32>(), 27.0);
+    }
+}
