@@ -1,8 +1,11 @@
 //! `tnt`: the TrackletNet multi-object tracker's command line.
 
 mod cmd_bench;
+mod cmd_demo;
 mod cmd_eval;
+mod cmd_track;
 mod report;
+mod settings;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +25,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// Run the tracker on a synthetic scene with ground truth and print its metrics (the built-in main job).
+    Demo(cmd_demo::DemoArgs),
+    /// Track MOTChallenge sequences: detections in, <SEQ>.txt trajectories out.
+    Track(cmd_track::TrackArgs),
     /// Score tracker results against ground truth with HOTA, CLEAR MOT and Identity (TrackEval-exact).
     Eval(cmd_eval::EvalArgs),
     /// Benchmark programs that print their timings.
@@ -49,6 +56,8 @@ fn main() -> std::process::ExitCode {
             .build_global();
     }
     let result = match cli.cmd {
+        Cmd::Demo(a) => cmd_demo::run(a),
+        Cmd::Track(a) => cmd_track::run(a),
         Cmd::Eval(a) => cmd_eval::run(a),
         Cmd::Bench(b) => cmd_bench::run(b),
     };

@@ -110,7 +110,7 @@ impl Default for TrackerConfig {
             max_overlap: 4,
             search_radius: 1.0,
             gate_fit_frames: 10,
-            cost: CostKind::Trackletnet,
+            cost: CostKind::Motion,
             cost_bias: 0.0,
             passes: 20,
             moves: Moves::All,

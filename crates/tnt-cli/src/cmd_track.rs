@@ -1,0 +1,183 @@
+//! `tnt track`: run the tracker on MOTChallenge sequences and write `<out>/<SEQ>.txt`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use tnt_mot::{EvalOptions, FrameSel, SeqDir};
+use tnt_track::config::CostKind;
+use tnt_track::cost::{EdgeScorer, MotionCost};
+use tnt_track::motion::ConstantVelocity;
+use tnt_track::tracklet::NoAppearance;
+use tnt_track::{RunStats, TrackerConfig};
+
+use crate::settings;
+
+/// Arguments of `tnt track`.
+#[derive(Args, Debug)]
+#[command(after_help = "\
+Examples:
+  tnt track ../shared/data/MOT17/train --out out/tnt --frames second-half --eval
+  tnt track ../shared/data/MOT15/train/PETS09-S2L1 --out out/pets --set max_gap=30 --set smooth=2
+  tnt track --print-config > tnt.toml      # every setting with its default
+
+Each sequence is tracked independently (in parallel). With --frames first-half or second-half the
+tracker sees only those frames' detections, as if the sequence began there; output files keep the
+sequence's original frame numbers.")]
+pub struct TrackArgs {
+    /// A benchmark root (folder of sequences, or with a train/ folder) or one sequence folder.
+    pub input: Option<PathBuf>,
+    /// Output folder for <SEQ>.txt.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Only these sequences, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub seqs: Option<Vec<String>>,
+    /// Frames to track: all, first-half, second-half, or A..B.
+    #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
+    pub frames: FrameSel,
+    /// Detection file, relative to each sequence folder.
+    #[arg(long, default_value = "det/det.txt")]
+    pub det: PathBuf,
+    /// TrackletNet model file (safetensors) for the `trackletnet` cost.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// TOML settings file (a [tracker] table).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one setting, e.g. --set max_gap=30 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Score the output against gt/gt.txt right after tracking (same frames).
+    #[arg(long)]
+    pub eval: bool,
+    /// Print every setting with its default as TOML and exit.
+    #[arg(long)]
+    pub print_config: bool,
+}
+
+/// Builds the edge scorer the settings ask for.
+pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeScorer>> {
+    match cfg.cost {
+        CostKind::Motion => Ok(Box::new(MotionCost { cfg: cfg.clone() })),
+        CostKind::Trackletnet => {
+            let _ = model;
+            anyhow::bail!(
+                "the trackletnet cost needs a model (not yet shipped); use --set cost=motion"
+            )
+        }
+    }
+}
+
+/// Tracks one sequence's selected frames; returns the records (original numbering) and stats.
+pub fn track_sequence(
+    seq: &SeqDir,
+    det: &Path,
+    frames: FrameSel,
+    cfg: &TrackerConfig,
+    scorer: &dyn EdgeScorer,
+) -> Result<(Vec<tnt_mot::TrackRecord>, RunStats)> {
+    let len = seq.info.seq_length;
+    let (first, last) = frames.resolve(len)?;
+    let det_path = seq.dir.join(det);
+    let dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
+    let image = seq
+        .info
+        .image_size()
+        .ok()
+        .map(|(w, h)| (w as f64, h as f64));
+    if image.is_none() {
+        tracing::warn!(
+            seq = seq.name(),
+            "seqinfo.ini has no image size; boxes are not clipped"
+        );
+    }
+    let motion = ConstantVelocity {
+        frames: cfg.linear_pred_frames,
+    };
+    let out = tnt_track::track(
+        &tnt_track::Sequence {
+            detections: &dets,
+            first,
+            last,
+            image,
+        },
+        cfg,
+        scorer,
+        &motion,
+        &NoAppearance,
+    )
+    .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))?;
+    Ok((out.records, out.stats))
+}
+
+/// Runs `tnt track`.
+pub fn run(a: TrackArgs) -> Result<()> {
+    if a.print_config {
+        print!("{}", settings::defaults_toml());
+        return Ok(());
+    }
+    let input = a
+        .input
+        .as_deref()
+        .context("an input folder is required (a benchmark root or a sequence)")?;
+    let out = a.out.as_deref().context("--out is required")?;
+    let cfg = settings::load(a.config.as_deref(), &a.set)?;
+    let seqs = tnt_mot::discover(input, a.seqs.as_deref())?;
+    let scorer = scorer(&cfg, a.model.as_deref())?;
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = ProgressBar::new(seqs.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} sequences tracked {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let t0 = Instant::now();
+    let results: Vec<Result<(String, RunStats)>> = seqs
+        .par_iter()
+        .map(|s| {
+            let (recs, stats) = track_sequence(s, &a.det, a.frames, &cfg, scorer.as_ref())?;
+            let path = out.join(format!("{}.txt", s.name()));
+            tnt_mot::records::write_tracks(&path, &recs)?;
+            bar.inc(1);
+            Ok((s.name().to_string(), stats))
+        })
+        .collect();
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let mut frames = 0u64;
+    eprintln!(
+        "{:<18} {:>7} {:>8} {:>9} {:>8} {:>7} {:>9}",
+        "sequence", "frames", "dets", "tracklets", "edges", "tracks", "ms"
+    );
+    for r in results {
+        let (name, s) = r?;
+        frames += s.frames as u64;
+        let ms = 1e3 * (s.t_tracklets + s.t_graph + s.t_costs + s.t_cluster);
+        eprintln!(
+            "{name:<18} {:>7} {:>8} {:>9} {:>8} {:>7} {:>9.1}",
+            s.frames, s.detections, s.tracklets, s.edges, s.trajectories, ms
+        );
+    }
+    eprintln!(
+        "tracked {frames} frames in {wall:.3} s ({:.0} frames/s); results in {}",
+        frames as f64 / wall,
+        out.display()
+    );
+    if a.eval {
+        let gts = tnt_mot::eval::load_all_gt(&seqs).context("--eval needs gt/gt.txt")?;
+        let opts = EvalOptions {
+            frames: a.frames,
+            ..Default::default()
+        };
+        let res = tnt_mot::evaluate(&gts, &[out.to_path_buf()], &opts, &|| {})?;
+        print!("{}", crate::report::to_table(&res));
+    }
+    Ok(())
+}

@@ -1,0 +1,97 @@
+//! Tracker settings: defaults, then a TOML file (`[tracker]` table), then `--set key=value` overrides.
+
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context, Result};
+use tnt_track::TrackerConfig;
+
+/// Loads the configuration: defaults ← `file` ← `overrides` (each `key=value`, value in TOML syntax).
+pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> {
+    let mut table =
+        toml::Table::try_from(TrackerConfig::default()).context("serialising defaults")?;
+    if let Some(f) = file {
+        let text =
+            std::fs::read_to_string(f).with_context(|| format!("{}: cannot read", f.display()))?;
+        let doc: toml::Table = text
+            .parse()
+            .with_context(|| format!("{}: not valid TOML", f.display()))?;
+        let tracker = match doc.get("tracker") {
+            Some(toml::Value::Table(t)) => t.clone(),
+            Some(_) => bail!("{}: `tracker` must be a table", f.display()),
+            None => doc.clone(),
+        };
+        for (k, v) in tracker {
+            if !table.contains_key(&k) {
+                bail!(
+                    "{}: unknown setting `{k}` (known: {})",
+                    f.display(),
+                    keys(&table)
+                );
+            }
+            table.insert(k, v);
+        }
+    }
+    for o in overrides {
+        let (k, v) = o
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set {o}: expected key=value"))?;
+        let k = k.trim().replace('-', "_");
+        if !table.contains_key(&k) {
+            bail!("--set {o}: unknown setting `{k}` (known: {})", keys(&table));
+        }
+        let value = match format!("v = {}", v.trim()).parse::<toml::Table>() {
+            Ok(mut t) => t
+                .remove("v")
+                .unwrap_or(toml::Value::String(v.trim().into())),
+            Err(_) => toml::Value::String(v.trim().into()),
+        };
+        table.insert(k, value);
+    }
+    let cfg: TrackerConfig = toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| anyhow!("invalid setting: {}", e.message()))?;
+    Ok(cfg)
+}
+
+fn keys(t: &toml::Table) -> String {
+    t.keys().cloned().collect::<Vec<_>>().join(", ")
+}
+
+/// The defaults as a commented TOML document (for `tnt track --print-config`).
+pub fn defaults_toml() -> String {
+    let t = toml::Table::try_from(TrackerConfig::default()).unwrap_or_default();
+    let mut out = String::from("# tnt tracker settings (defaults). Use with --config FILE; override with --set key=value.\n[tracker]\n");
+    out.push_str(&toml::to_string(&t).unwrap_or_default());
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_and_errors() {
+        let c = load(
+            None,
+            &[
+                "iou_thresh=0.3".into(),
+                "matcher=hungarian".into(),
+                "interpolate=false".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(c.iou_thresh, 0.3);
+        assert_eq!(c.matcher, tnt_track::config::Matcher::Hungarian);
+        assert!(!c.interpolate);
+        assert!(load(None, &["nope=1".into()])
+            .unwrap_err()
+            .to_string()
+            .contains("unknown setting `nope`"));
+        assert!(load(None, &["iou_thresh=abc".into()]).is_err());
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("c.toml");
+        std::fs::write(&f, "[tracker]\nmax_gap = 30\n").unwrap();
+        assert_eq!(load(Some(&f), &[]).unwrap().max_gap, 30);
+        assert_eq!(load(Some(&f), &["max_gap=10".into()]).unwrap().max_gap, 10);
+    }
+}
