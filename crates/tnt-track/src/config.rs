@@ -32,7 +32,8 @@ pub enum Moves {
     Assign,
 }
 
-/// Tracker configuration (the `[tracker]` of a TOML file). Defaults follow the original TNT code.
+/// Tracker configuration (the `[tracker]` of a TOML file). Defaults follow the original TNT code except
+/// where a field's comment says it was tuned (on the MOT17 first halves only).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
@@ -52,7 +53,7 @@ pub struct TrackerConfig {
     pub min_len: usize,
     /// ... unless their best detection score is at least this.
     pub min_len_score: f64,
-    /// Largest gap (frames, strict) between neighbouring tracklets.
+    /// Largest gap (frames, strict) between neighbouring tracklets (original: 45; 90 tuned on MOT17 first halves).
     pub max_gap: u32,
     /// Temporal IoU above which overlapping tracklets conflict.
     pub overlap_tiou: f64,
@@ -74,7 +75,7 @@ pub struct TrackerConfig {
     pub interpolate: bool,
     /// Largest gap to interpolate (frames).
     pub max_interp_gap: u32,
-    /// Moving-average half window for smoothing (0 = off; the original uses 2).
+    /// Moving-average half window for smoothing (0 = off; 2 as in the original).
     pub smooth: usize,
     /// Drop output trajectories with fewer boxes than this.
     pub min_track_len: usize,
@@ -84,7 +85,7 @@ pub struct TrackerConfig {
     pub seed: u64,
     /// TrackletNet scoring batch size.
     pub batch_size: usize,
-    /// Hand-made motion cost: bias.
+    /// Hand-made motion cost: bias (7 tuned on MOT17 first halves).
     pub motion_bias: f64,
     /// Hand-made motion cost: weight of the normalised extrapolation error.
     pub motion_err_weight: f64,
@@ -105,7 +106,7 @@ impl Default for TrackerConfig {
             appearance_gate: 0.0,
             min_len: 5,
             min_len_score: 1.0,
-            max_gap: 45,
+            max_gap: 90,
             overlap_tiou: 0.1,
             max_overlap: 4,
             search_radius: 1.0,
@@ -116,12 +117,12 @@ impl Default for TrackerConfig {
             moves: Moves::All,
             interpolate: true,
             max_interp_gap: 1000,
-            smooth: 0,
+            smooth: 2,
             min_track_len: 1,
             gap_noise: false,
             seed: 0,
             batch_size: 1024,
-            motion_bias: 3.0,
+            motion_bias: 7.0,
             motion_err_weight: 6.0,
             motion_size_weight: 4.0,
             motion_gap_weight: 2.0,

@@ -192,7 +192,10 @@ mod tests {
 
     #[test]
     fn relations() {
-        let cfg = TrackerConfig::default();
+        let cfg = TrackerConfig {
+            max_gap: 45,
+            ..Default::default()
+        };
         let a = tr(1, 10, 0.0, 2.0);
         // Continues a's motion after a 5-frame gap: neighbour.
         let b = tr(16, 10, 30.0, 2.0);

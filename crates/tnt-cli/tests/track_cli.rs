@@ -1,0 +1,211 @@
+//! `tnt track` and `tnt demo` end to end: a real-sequence regression floor, determinism, edge cases.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn shared() -> PathBuf {
+    let p = std::env::var_os("TNT_SHARED_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
+    assert!(
+        p.join("MOT17/train").is_dir(),
+        "shared data missing at {}",
+        p.display()
+    );
+    p
+}
+
+fn tnt() -> Command {
+    Command::cargo_bin("tnt").unwrap()
+}
+
+fn eval_json(gt: &Path, trk: &Path, frames: &str) -> Value {
+    let out = tnt()
+        .args(["eval", "--format", "json", "--frames", frames, "--gt"])
+        .arg(gt)
+        .arg("--tracker")
+        .arg(trk)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn real_sequences_stay_above_a_floor_and_runs_are_deterministic() {
+    let root = shared().join("MOT17/train");
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    for out in [&a, &b] {
+        tnt()
+            .arg("track")
+            .arg(&root)
+            .args([
+                "--seqs",
+                "MOT17-09-FRCNN,MOT17-11-FRCNN",
+                "--frames",
+                "second-half",
+                "--out",
+            ])
+            .arg(out)
+            .assert()
+            .success();
+    }
+    for s in ["MOT17-09-FRCNN.txt", "MOT17-11-FRCNN.txt"] {
+        let x = std::fs::read(a.join(s)).unwrap();
+        assert!(!x.is_empty());
+        assert_eq!(
+            x,
+            std::fs::read(b.join(s)).unwrap(),
+            "same settings, same output"
+        );
+        // Output keeps the original frame numbers: nothing before the second half.
+        let first: u32 = String::from_utf8_lossy(&x)
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(first > 262, "{s} starts at frame {first}");
+    }
+    let v = eval_json(&root.join("MOT17-09-FRCNN"), &a, "second-half");
+    let c = &v["combined"];
+    let (hota, idf1, mota) = (
+        c["HOTA"].as_f64().unwrap(),
+        c["IDF1"].as_f64().unwrap(),
+        c["MOTA"].as_f64().unwrap(),
+    );
+    // Measured 2026-12: HOTA 0.59, IDF1 0.67, MOTA 0.57 on MOT17-09 second half (motion cost).
+    assert!(
+        hota > 0.52 && idf1 > 0.58 && mota > 0.50,
+        "HOTA {hota} IDF1 {idf1} MOTA {mota}"
+    );
+}
+
+fn write_seq(dir: &Path, len: u32, det: &str) -> PathBuf {
+    let s = dir.join("SEQ");
+    std::fs::create_dir_all(s.join("det")).unwrap();
+    std::fs::write(
+        s.join("seqinfo.ini"),
+        format!("[Sequence]\nname=SEQ\nseqLength={len}\nimWidth=640\nimHeight=480\nframeRate=25\n"),
+    )
+    .unwrap();
+    std::fs::write(s.join("det/det.txt"), det).unwrap();
+    s
+}
+
+#[test]
+fn edge_cases_end_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    // Empty detection file.
+    let s = write_seq(&dir.path().join("empty"), 10, "");
+    let out = dir.path().join("o1");
+    tnt()
+        .arg("track")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert_eq!(std::fs::read_to_string(out.join("SEQ.txt")).unwrap(), "");
+    // One-frame sequence.
+    let s = write_seq(&dir.path().join("one"), 1, "1,-1,10,10,20,40,0.9\n");
+    let out = dir.path().join("o2");
+    tnt()
+        .arg("track")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .args(["--set", "min_len=1"])
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read_to_string(out.join("SEQ.txt"))
+            .unwrap()
+            .lines()
+            .count(),
+        1
+    );
+    // Frames with no detections in the middle.
+    let mut det = String::new();
+    for f in (1..=40).filter(|f| !(15..25).contains(f)) {
+        det.push_str(&format!("{f},-1,{},100,20,40,0.9\n", 10 + 2 * f));
+    }
+    let s = write_seq(&dir.path().join("gap"), 40, &det);
+    let out = dir.path().join("o3");
+    tnt()
+        .arg("track")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(out.join("SEQ.txt")).unwrap();
+    let ids: std::collections::BTreeSet<&str> =
+        text.lines().map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_eq!(
+        ids.len(),
+        1,
+        "the two tracklets across the empty frames are one identity"
+    );
+    assert_eq!(text.lines().count(), 40, "the gap is interpolated");
+    // Bad detections: a clear error.
+    let s = write_seq(&dir.path().join("bad"), 5, "1,-1,10,10,0,40,0.9\n");
+    let o = tnt()
+        .arg("track")
+        .arg(&s)
+        .arg("--out")
+        .arg(dir.path().join("o4"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("det.txt:1: box width and height must be > 0")
+    );
+    // Unknown setting: a clear error.
+    let o = tnt()
+        .arg("track")
+        .arg(&s)
+        .arg("--out")
+        .arg(dir.path().join("o5"))
+        .args(["--set", "bogus=1"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown setting `bogus`"));
+}
+
+#[test]
+fn demo_prints_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = tnt()
+        .args(["demo", "--frames", "300", "--objects", "20", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("tnt "))
+        .expect("tnt row");
+    let hota: f64 = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+    let base: f64 = text
+        .lines()
+        .find(|l| l.starts_with("tracklets-only"))
+        .unwrap()
+        .split_whitespace()
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(hota > 60.0 && hota > base + 20.0, "{text}");
+}
