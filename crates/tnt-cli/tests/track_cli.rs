@@ -158,6 +158,38 @@ fn edge_cases_end_cleanly() {
         "the two tracklets across the empty frames are one identity"
     );
     assert_eq!(text.lines().count(), 40, "the gap is interpolated");
+    // A 100,000-frame sequence with sparse detections: work and memory follow the detections.
+    let mut det = String::new();
+    for f in (1..=100_000u32).step_by(97) {
+        for k in 0..3u32 {
+            det.push_str(&format!("{f},-1,{},{},20,40,0.9\n", 50 + 100 * k, 100));
+            det.push_str(&format!(
+                "{},-1,{},{},20,40,0.9\n",
+                f + 1,
+                50 + 100 * k,
+                100
+            ));
+        }
+    }
+    let s = write_seq(&dir.path().join("long"), 100_001, &det);
+    let out = dir.path().join("o6");
+    let t = std::time::Instant::now();
+    tnt()
+        .arg("track")
+        .arg(&s)
+        .arg("--out")
+        .arg(&out)
+        .args(["--set", "min_len=1"])
+        .assert()
+        .success();
+    assert!(t.elapsed().as_secs_f64() < 20.0);
+    assert!(
+        std::fs::read_to_string(out.join("SEQ.txt"))
+            .unwrap()
+            .lines()
+            .count()
+            >= 6000
+    );
     // Bad detections: a clear error.
     let s = write_seq(&dir.path().join("bad"), 5, "1,-1,10,10,0,40,0.9\n");
     let o = tnt()

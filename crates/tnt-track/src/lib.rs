@@ -15,6 +15,7 @@ pub mod pipeline;
 pub mod rng;
 pub mod synthetic;
 pub mod tracklet;
+pub mod training;
 pub mod trajectory;
 pub mod window;
 
