@@ -64,10 +64,16 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
     match cfg.cost {
         CostKind::Motion => Ok(Box::new(MotionCost { cfg: cfg.clone() })),
         CostKind::Trackletnet => {
-            let _ = model;
-            anyhow::bail!(
-                "the trackletnet cost needs a model (not yet shipped); use --set cost=motion"
-            )
+            let path = model.context(
+                "the trackletnet cost needs --model FILE (a model written by `tnt train`)",
+            )?;
+            let scorer = tnt_nn::Scorer::load(path)
+                .with_context(|| format!("{}: cannot load the TrackletNet model", path.display()))?
+                .with_batch_size(cfg.batch_size);
+            Ok(Box::new(crate::nn::TrackletNetCost {
+                scorer,
+                chunk: cfg.batch_size.max(1) * 4,
+            }))
         }
     }
 }
@@ -125,7 +131,10 @@ pub fn run(a: TrackArgs) -> Result<()> {
         .as_deref()
         .context("an input folder is required (a benchmark root or a sequence)")?;
     let out = a.out.as_deref().context("--out is required")?;
-    let cfg = settings::load(a.config.as_deref(), &a.set)?;
+    let mut cfg = settings::load(a.config.as_deref(), &a.set)?;
+    if a.model.is_some() && !a.set.iter().any(|s| s.trim_start().starts_with("cost")) {
+        cfg.cost = CostKind::Trackletnet;
+    }
     let seqs = tnt_mot::discover(input, a.seqs.as_deref())?;
     let scorer = scorer(&cfg, a.model.as_deref())?;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {

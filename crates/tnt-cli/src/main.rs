@@ -4,6 +4,8 @@ mod cmd_bench;
 mod cmd_demo;
 mod cmd_eval;
 mod cmd_track;
+mod cmd_train;
+mod nn;
 mod report;
 mod settings;
 
@@ -29,6 +31,8 @@ enum Cmd {
     Demo(cmd_demo::DemoArgs),
     /// Track MOTChallenge sequences: detections in, <SEQ>.txt trajectories out.
     Track(cmd_track::TrackArgs),
+    /// Train TrackletNet on ground-truth trajectories.
+    Train(cmd_train::TrainArgs),
     /// Score tracker results against ground truth with HOTA, CLEAR MOT and Identity (TrackEval-exact).
     Eval(cmd_eval::EvalArgs),
     /// Benchmark programs that print their timings.
@@ -58,6 +62,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.cmd {
         Cmd::Demo(a) => cmd_demo::run(a),
         Cmd::Track(a) => cmd_track::run(a),
+        Cmd::Train(a) => cmd_train::run(a),
         Cmd::Eval(a) => cmd_eval::run(a),
         Cmd::Bench(b) => cmd_bench::run(b),
     };

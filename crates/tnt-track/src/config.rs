@@ -67,6 +67,8 @@ pub struct TrackerConfig {
     pub cost: CostKind,
     /// Per-cluster cost bias b.
     pub cost_bias: f64,
+    /// Added to every edge cost (negative values favour linking; a prior shift for a model trained on balanced pairs).
+    pub edge_offset: f64,
     /// Maximum clustering passes.
     pub passes: usize,
     /// Enabled moves.
@@ -113,6 +115,7 @@ impl Default for TrackerConfig {
             gate_fit_frames: 10,
             cost: CostKind::Motion,
             cost_bias: 0.0,
+            edge_offset: 0.0,
             passes: 20,
             moves: Moves::All,
             interpolate: true,

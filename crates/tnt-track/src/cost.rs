@@ -9,8 +9,13 @@ use crate::tracklet::Tracklet;
 
 /// Scores every edge of a graph: cost = log((1-p)/p), negative for likely-same pairs.
 pub trait EdgeScorer: Sync {
-    /// One cost per `graph.edges[k]`.
-    fn costs(&self, tracklets: &[Tracklet], graph: &Graph) -> Result<Vec<f64>, String>;
+    /// One cost per `graph.edges[k]`; `image` is the frame size `(width, height)`.
+    fn costs(
+        &self,
+        tracklets: &[Tracklet],
+        graph: &Graph,
+        image: (f64, f64),
+    ) -> Result<Vec<f64>, String>;
 }
 
 /// A hand-made motion cost: `-(bias - w_err * e - w_size * |ln(h1/h2)| - w_gap * gap / max_gap)`,
@@ -56,7 +61,12 @@ impl MotionCost {
 }
 
 impl EdgeScorer for MotionCost {
-    fn costs(&self, tracklets: &[Tracklet], graph: &Graph) -> Result<Vec<f64>, String> {
+    fn costs(
+        &self,
+        tracklets: &[Tracklet],
+        graph: &Graph,
+        _image: (f64, f64),
+    ) -> Result<Vec<f64>, String> {
         Ok(graph
             .edges
             .par_iter()

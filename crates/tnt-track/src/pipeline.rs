@@ -46,7 +46,7 @@ pub struct Sequence<'a> {
     pub first: u32,
     /// Last frame to track.
     pub last: u32,
-    /// Image size, for clipping.
+    /// Image size, for clipping and for normalising TrackletNet features (1920x1080 assumed when absent).
     pub image: Option<(f64, f64)>,
 }
 
@@ -92,7 +92,10 @@ pub fn track(
     let graph = build(&tracklets, cfg);
     stats.edges = graph.edges.len();
     let t2 = Instant::now();
-    let costs = scorer.costs(&tracklets, &graph)?;
+    let mut costs = scorer.costs(&tracklets, &graph, seq.image.unwrap_or((1920.0, 1080.0)))?;
+    if cfg.edge_offset != 0.0 {
+        costs.iter_mut().for_each(|c| *c += cfg.edge_offset);
+    }
     let t3 = Instant::now();
     let (clusters, cstats) = cluster(&tracklets, &graph, &costs, cfg);
     let t4 = Instant::now();

@@ -109,6 +109,11 @@ pub struct SamplerConfig {
     pub gap_weighted: f64,
     /// Add the original's noise to interpolated gap frames.
     pub gap_noise: bool,
+    /// Fraction of negatives that must pass the tracker's neighbour gate (hard negatives, like the
+    /// edges the network scores at tracking time). 0 = the original's co-existence rule only.
+    pub hard_negatives: f64,
+    /// The tracker settings whose neighbour gate defines hard negatives.
+    pub gate: crate::config::TrackerConfig,
 }
 
 impl Default for SamplerConfig {
@@ -121,6 +126,8 @@ impl Default for SamplerConfig {
             connect: (0.6, 1.0),
             gap_weighted: 0.7,
             gap_noise: true,
+            hard_negatives: 0.0,
+            gate: crate::config::TrackerConfig::default(),
         }
     }
 }
@@ -284,7 +291,14 @@ impl PairSampler {
                 let (ta, tb) = self.coexist[s][self.rng.below(self.coexist[s].len())];
                 let pa = self.split(s, ta, c);
                 let pb = self.split(s, tb, c);
-                let cands = self.pairs(&pa, &pb, false);
+                let mut cands = self.pairs(&pa, &pb, false);
+                if self.cfg.hard_negatives > 0.0 && self.rng.chance(self.cfg.hard_negatives) {
+                    let gate = &self.cfg.gate;
+                    cands.retain(|&(i, j, _)| {
+                        crate::graph::relate(&pa[i], &pb[j], gate)
+                            == crate::graph::Relation::Neighbour
+                    });
+                }
                 match self.choose(&cands) {
                     Some((i, j)) => (pa[i].clone(), pb[j].clone()),
                     None => continue,

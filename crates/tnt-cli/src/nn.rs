@@ -1,0 +1,67 @@
+//! TrackletNet as the tracker's edge cost: every edge's window is built and scored once, in large batches.
+
+use rayon::prelude::*;
+use tnt_nn::{PairBatch, Scorer};
+use tnt_track::cost::EdgeScorer;
+use tnt_track::graph::Graph;
+use tnt_track::tracklet::Tracklet;
+use tnt_track::window::{track_features, Placement, TrackFeatures, WindowBatch};
+
+/// Converts a window batch into the network's input batch (moving the buffers, no copy).
+pub fn to_pair_batch(w: WindowBatch, labels: bool) -> PairBatch {
+    let b = w.len();
+    PairBatch {
+        b,
+        rows: w.rows,
+        t: w.t,
+        features: w.features,
+        masks: w.masks,
+        labels: if labels { Some(w.labels) } else { None },
+    }
+}
+
+/// Edge costs from a TrackletNet model: log((1-p)/p) = logit1 - logit0 per neighbour pair.
+pub struct TrackletNetCost {
+    /// The loaded network.
+    pub scorer: Scorer,
+    /// Pairs per scoring chunk.
+    pub chunk: usize,
+}
+
+impl EdgeScorer for TrackletNetCost {
+    fn costs(
+        &self,
+        tracklets: &[Tracklet],
+        graph: &Graph,
+        image: (f64, f64),
+    ) -> Result<Vec<f64>, String> {
+        let cfg = self.scorer.config();
+        let d = cfg.appearance_rows;
+        if d > 0 {
+            return Err(format!("this model expects {d} appearance rows; appearance embeddings are not available here"));
+        }
+        let none = |_: usize, _: &mut [f32]| {};
+        let feats: Vec<TrackFeatures> = tracklets
+            .par_iter()
+            .map(|t| track_features(t, image, d, &none))
+            .collect();
+        let mut costs = Vec::with_capacity(graph.edges.len());
+        for chunk in graph.edges.chunks(self.chunk.max(1)) {
+            let mut w = WindowBatch::new(4 + d, cfg.window);
+            for &(i, j) in chunk {
+                let (a, b) = if (tracklets[i].end(), i) <= (tracklets[j].end(), j) {
+                    (i, j)
+                } else {
+                    (j, i)
+                };
+                w.push(&feats[a], &feats[b], Placement::Inference, None);
+            }
+            let scores = self
+                .scorer
+                .score(&to_pair_batch(w, false))
+                .map_err(|e| e.to_string())?;
+            costs.extend(scores.cost.iter().map(|&c| c as f64));
+        }
+        Ok(costs)
+    }
+}
