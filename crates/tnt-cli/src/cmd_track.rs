@@ -64,12 +64,15 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
     match cfg.cost {
         CostKind::Motion => Ok(Box::new(MotionCost { cfg: cfg.clone() })),
         CostKind::Trackletnet => {
-            let path = model.context(
-                "the trackletnet cost needs --model FILE (a model written by `tnt train`)",
-            )?;
-            let scorer = tnt_nn::Scorer::load(path)
-                .with_context(|| format!("{}: cannot load the TrackletNet model", path.display()))?
-                .with_batch_size(cfg.batch_size);
+            let scorer = match model {
+                Some(path) => tnt_nn::Scorer::load(path).with_context(|| {
+                    format!("{}: cannot load the TrackletNet model", path.display())
+                })?,
+                None => {
+                    crate::nn::default_scorer().context("loading the built-in TrackletNet model")?
+                }
+            }
+            .with_batch_size(cfg.batch_size);
             Ok(Box::new(crate::nn::TrackletNetCost {
                 scorer,
                 chunk: cfg.batch_size.max(1) * 4,

@@ -7,6 +7,17 @@ use tnt_track::graph::Graph;
 use tnt_track::tracklet::Tracklet;
 use tnt_track::window::{track_features, Placement, TrackFeatures, WindowBatch};
 
+/// The shipped default model (`models/trackletnet-fast.safetensors`), trained by
+/// `tnt train ../shared/data/MOT17/train --arch fast --steps 10000 --decay-steps 4000 --seed 0 --checkpoint-every 10000 --out models/trackletnet-fast.safetensors`.
+pub const DEFAULT_MODEL: &[u8] = include_bytes!("../../../models/trackletnet-fast.safetensors");
+
+/// Loads the shipped default model onto the CPU.
+pub fn default_scorer() -> tnt_nn::Result<Scorer> {
+    let device = tnt_nn::cpu_device();
+    let model = tnt_nn::TrackletNet::from_bytes(DEFAULT_MODEL, &device)?;
+    Ok(Scorer::new(model, device))
+}
+
 /// Converts a window batch into the network's input batch (moving the buffers, no copy).
 pub fn to_pair_batch(w: WindowBatch, labels: bool) -> PairBatch {
     let b = w.len();

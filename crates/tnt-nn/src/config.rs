@@ -165,11 +165,11 @@ impl TrackletNetConfig {
         }
         let d = self.appearance_rows as u64;
         if d > 0 {
-            for l in 0..3 {
+            for (l, &cl) in c.iter().enumerate() {
                 let rows = if l < self.appearance_mean_after { d } else { 1 };
                 // Per-row work excludes the mask channels, which are convolved once per pair.
-                let per_row = (t >> l) * (cin(l, 1) - 2) * c[l] * ksum;
-                total += rows * per_row + (t >> l) * 2 * c[l] * ksum;
+                let per_row = (t >> l) * (cin(l, 1) - 2) * cl * ksum;
+                total += rows * per_row + (t >> l) * 2 * cl * ksum;
             }
         }
         let mut width = self.fc_input() as u64;

@@ -45,7 +45,9 @@ impl TrackletNet {
             (CONFIG_KEY.to_string(), json),
             (FORMAT_KEY.to_string(), FORMAT.to_string()),
         ]);
-        safetensors::serialize(views, Some(meta)).map_err(|e| NnError::SafeTensors(e.to_string()))
+        let bytes = safetensors::serialize(views, Some(meta))
+            .map_err(|e| NnError::SafeTensors(e.to_string()))?;
+        Ok(canonical_header(bytes))
     }
 
     /// Saves to `path` atomically (a temporary file in the same folder, then a rename).
@@ -224,4 +226,30 @@ impl TensorSource for FileSource<'_, '_> {
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
             .collect())
     }
+}
+
+/// Rewrites the safetensors JSON header with sorted keys (same length, same padding), so that the
+/// same weights always give byte-identical files (the metadata map's order is otherwise random).
+fn canonical_header(mut bytes: Vec<u8>) -> Vec<u8> {
+    if bytes.len() < 8 {
+        return bytes;
+    }
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap_or([0; 8])) as usize;
+    let Some(raw) = bytes.get(8..8 + n) else {
+        return bytes;
+    };
+    let Ok(value) = serde_json::from_slice::<serde_json::Value>(raw) else {
+        return bytes;
+    };
+    // serde_json's map is a BTreeMap: serialising it sorts every object's keys.
+    let Ok(sorted) = serde_json::to_vec(&value) else {
+        return bytes;
+    };
+    if sorted.len() > n {
+        return bytes;
+    }
+    let header = &mut bytes[8..8 + n];
+    header[..sorted.len()].copy_from_slice(&sorted);
+    header[sorted.len()..].fill(b' ');
+    bytes
 }

@@ -145,11 +145,11 @@ impl Branch {
         masks: &[Tensor<3>; 3],
         mean_after: usize,
     ) -> Tensor<3> {
-        for l in 0..3 {
+        for (l, mask) in masks.iter().enumerate() {
             let outs = self
                 .layer(l)
                 .iter()
-                .map(|conv| relu(pool(conv.forward_rows(x.clone(), r, masks[l].clone()))))
+                .map(|conv| relu(pool(conv.forward_rows(x.clone(), r, mask.clone()))))
                 .collect::<Vec<_>>();
             x = Tensor::cat(outs, 1);
             if l + 1 == mean_after && r > 1 {

@@ -553,3 +553,30 @@ fn public_types_are_thread_safe() {
     fn send<T: Send>() {}
     send::<Trainer>();
 }
+
+#[test]
+fn training_resumes_from_a_loaded_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.safetensors");
+    let cfg = tiny(2, false, 3);
+    TrackletNet::new(&cfg, &cpu_device(), 4)
+        .unwrap()
+        .save(&path)
+        .unwrap();
+    let (_, net) = load(&path).unwrap();
+    let before = net.named_tensors();
+    let mut trainer = Trainer::from_model(net, TrainConfig::default(), cpu_device());
+    let batch = PairBatch::synthetic(8, 2, 16, 1);
+    let (l1, _) = trainer.step(&batch);
+    let (l2, _) = trainer.step(&batch);
+    assert!(l1.is_finite() && l2.is_finite() && l1 != l2);
+    let after = trainer.model().named_tensors();
+    assert!(before
+        .iter()
+        .zip(&after)
+        .all(|(a, b)| a.0 == b.0 && a.1 == b.1));
+    assert!(
+        before.iter().zip(&after).any(|(a, b)| a.2 != b.2),
+        "weights did not move"
+    );
+}
