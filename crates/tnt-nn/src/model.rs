@@ -230,9 +230,9 @@ pub struct TrackletNet {
     pub appearance: Vec<Branch>,
     /// Hidden FC layers then the 2-logit output layer.
     pub fc: Vec<Dense>,
-    /// The architecture.
+    /// The architecture (read it with [`TrackletNet::config`]).
     #[module(skip)]
-    pub config: TrackletNetConfig,
+    pub(crate) config: TrackletNetConfig,
     /// Run each layer's kernels as one zero-padded conv (same arithmetic; a speed choice).
     #[module(skip)]
     pub(crate) fused: bool,
