@@ -48,19 +48,6 @@ impl Tracklet {
     }
 }
 
-/// Plain IoU of two boxes.
-pub fn iou(a: &BBox, b: &BBox) -> f64 {
-    let iw = (a.x2().min(b.x2()) - a.x.max(b.x)).max(0.0);
-    let ih = (a.y2().min(b.y2()) - a.y.max(b.y)).max(0.0);
-    let inter = iw * ih;
-    let union = a.area() + b.area() - inter;
-    if union <= 0.0 {
-        0.0
-    } else {
-        inter / union
-    }
-}
-
 /// Matches rows to columns of a row-major score matrix, keeping pairs with score >= `thresh`.
 pub fn associate(
     scores: &[f64],
@@ -151,7 +138,7 @@ pub fn generate(
         for (ti, p) in preds.iter().enumerate() {
             let last = *active[ti].sources.last().unwrap_or(&0);
             for d in cur {
-                let mut s = iou(p, &d.bbox);
+                let mut s = p.iou(&d.bbox);
                 if s > 0.0 && cfg.appearance_gate > 0.0 {
                     if let Some(sim) = appearance.similarity(last, d.source) {
                         if sim < cfg.appearance_gate {

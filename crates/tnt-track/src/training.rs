@@ -6,7 +6,7 @@ use tnt_mot::records::PEDESTRIAN;
 use tnt_mot::{BBox, GtRecord};
 
 use crate::rng::Rng;
-use crate::tracklet::{iou, Tracklet};
+use crate::tracklet::Tracklet;
 use crate::window::{track_features, Placement, TrackFeatures, WindowBatch};
 
 /// One ground-truth trajectory (a contiguous run of frames of one object).
@@ -63,7 +63,7 @@ pub fn train_seq(
             let mut m: f64 = 0.0;
             for &b in idx {
                 if a != b {
-                    m = m.max(iou(&keep[a].bbox, &keep[b].bbox));
+                    m = m.max(keep[a].bbox.iou(&keep[b].bbox));
                 }
             }
             vis[a] = 1.0 - m;
