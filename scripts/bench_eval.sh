@@ -33,4 +33,4 @@ hyperfine -N -w 1 -r "$(( RUNS > 3 ? 3 : RUNS ))" --export-markdown "$work/ten.m
   -n "TrackEval (10 trackers)" "$VENV_REF/bin/python $PY --trackers $ten" \
   -n "motrics (10 trackers)" "$VENV_MOTRICS/bin/python $PY --impl motrics --trackers $ten"
 cat "$work/one.md" "$work/ten.md"
-"$TNT" bench eval --gt "$GT" --tracker "$work/trk/sort-a" $tnt_ten --repeat 5
+"$TNT" bench eval --gt "$GT" $tnt_ten --repeat 5
