@@ -52,7 +52,7 @@ pub struct Sequence<'a> {
 
 /// The result of tracking one sequence.
 pub struct TrackOutput {
-    /// Output boxes in the original frame numbering.
+    /// Output boxes in the original frame numbering, trajectory by trajectory (`write_tracks` sorts them).
     pub records: Vec<TrackRecord>,
     /// The tracklets (frames renumbered from 1 at `first`).
     pub tracklets: Vec<Tracklet>,
@@ -99,9 +99,7 @@ pub fn track(
     let t3 = Instant::now();
     let (clusters, cstats) = cluster(&tracklets, &graph, &costs, cfg);
     let t4 = Instant::now();
-    let mut records = crate::trajectory::trajectories(&tracklets, &clusters, cfg, shift);
-    // Sources index the filtered local list; map them back is not needed for output.
-    records.sort_by_key(|r| (r.frame, r.id));
+    let records = crate::trajectory::trajectories(&tracklets, &clusters, cfg, shift);
     stats.trajectories = clusters.len();
     stats.clustering = cstats;
     stats.t_tracklets = (t1 - t0).as_secs_f64();

@@ -158,14 +158,14 @@ pub fn generate(
         );
         let mut taken = vec![false; cur.len()];
         let mut next = Vec::with_capacity(cur.len());
-        let mut alive = vec![false; active.len()];
+        // The detection each active tracklet continues with, if any.
+        let mut det_of: Vec<Option<usize>> = vec![None; active.len()];
         for &(ti, di) in &matches {
-            alive[ti] = true;
+            det_of[ti] = Some(di);
             taken[di] = true;
         }
         for (ti, mut t) in active.drain(..).enumerate() {
-            if alive[ti] {
-                let di = matches.iter().find(|m| m.0 == ti).map(|m| m.1).unwrap_or(0);
+            if let Some(di) = det_of[ti] {
                 let d = &cur[di];
                 t.boxes.push(d.bbox);
                 t.scores.push(d.score);
