@@ -4,7 +4,6 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use tnt_mot::{Benchmark, EvalOptions, FrameSel, Numbering};
 
 use crate::report::{self, Format};
@@ -98,15 +97,10 @@ pub fn run(a: EvalArgs) -> Result<()> {
         },
     };
     let jobs = (gts.len() * a.tracker.len()) as u64;
-    let bar = if jobs >= 8 && std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = ProgressBar::new(jobs);
-        b.set_style(
-            ProgressStyle::with_template("{bar:30} {pos}/{len} sequences scored")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
+    let bar = if jobs >= 8 {
+        report::progress(jobs, "{bar:30} {pos}/{len} sequences scored")
     } else {
-        ProgressBar::hidden()
+        indicatif::ProgressBar::hidden()
     };
     let results = tnt_mot::evaluate(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
     bar.finish_and_clear();

@@ -5,7 +5,6 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use tnt_mot::{EvalOptions, FrameSel, SeqDir};
 use tnt_track::config::CostKind;
@@ -140,16 +139,10 @@ pub fn run(a: TrackArgs) -> Result<()> {
     }
     let seqs = tnt_mot::discover(input, a.seqs.as_deref())?;
     let scorer = scorer(&cfg, a.model.as_deref())?;
-    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        let b = ProgressBar::new(seqs.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template("{bar:30} {pos}/{len} sequences tracked {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = crate::report::progress(
+        seqs.len() as u64,
+        "{bar:30} {pos}/{len} sequences tracked {msg}",
+    );
     let t0 = Instant::now();
     let results: Vec<Result<(String, RunStats)>> = seqs
         .par_iter()

@@ -5,7 +5,6 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use tnt_mot::FrameSel;
 use tnt_nn::{roc_auc, TrackletNetConfig, TrainConfig, Trainer};
 use tnt_track::training::{train_seq, PairSampler, SamplerConfig, TrainSeq};
@@ -123,16 +122,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
         val_batch.b,
         a.val_frames
     );
-    let bar = ProgressBar::new(a.steps as u64);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} steps {msg} [{elapsed_precise}<{eta_precise}]",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = crate::report::progress(
+        a.steps as u64,
+        "{bar:30} {pos}/{len} steps {msg} [{elapsed_precise}<{eta_precise}]",
     );
-    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
     let t0 = Instant::now();
     let (mut ema_loss, mut ema_acc) = (0.7f64, 0.5f64);
     for step in 1..=a.steps {

@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{json, Map, Value as Json};
 use tnt_mot::{Metrics, TrackerResult, Value};
 
@@ -14,6 +15,18 @@ pub enum Format {
     Json,
     /// One row per tracker and sequence, metric names as columns, ratios as fractions.
     Csv,
+}
+
+/// A progress bar of `len` steps with `template`, drawn only when stderr is a terminal.
+pub fn progress(len: u64, template: &str) -> ProgressBar {
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::new(len);
+    b.set_style(
+        ProgressStyle::with_template(template).unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b
 }
 
 /// numpy/Python `'{:1.5g}'` formatting.
