@@ -1,38 +1,9 @@
 //! `tnt eval` end to end: output formats, frame selections with both numberings, and clear errors.
 
-use std::io::Read;
-use std::path::PathBuf;
+mod common;
 
-use assert_cmd::Command;
+use common::{fixture_tracker, shared, tnt};
 use serde_json::Value;
-
-fn shared() -> PathBuf {
-    let p = std::env::var_os("TNT_SHARED_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    assert!(
-        p.join("MOT15/train/PETS09-S2L1").is_dir(),
-        "shared data missing at {}",
-        p.display()
-    );
-    p
-}
-
-fn fixture_tracker(name: &str, seq: &str) -> Vec<u8> {
-    let f = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../tnt-mot/tests/data/trackers")
-        .join(name)
-        .join(format!("{seq}.txt.gz"));
-    let mut out = Vec::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(&f).unwrap())
-        .read_to_end(&mut out)
-        .unwrap();
-    out
-}
-
-fn tnt() -> Command {
-    Command::cargo_bin("tnt").unwrap()
-}
 
 fn json_of(args: &[&str]) -> Value {
     let out = tnt()

@@ -1,25 +1,11 @@
 //! `tnt track` and `tnt demo` end to end: a real-sequence regression floor, determinism, edge cases.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
+use common::{shared, tnt};
 use serde_json::Value;
-
-fn shared() -> PathBuf {
-    let p = std::env::var_os("TNT_SHARED_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    assert!(
-        p.join("MOT17/train").is_dir(),
-        "shared data missing at {}",
-        p.display()
-    );
-    p
-}
-
-fn tnt() -> Command {
-    Command::cargo_bin("tnt").unwrap()
-}
 
 fn eval_json(gt: &Path, trk: &Path, frames: &str) -> Value {
     let out = tnt()

@@ -2,7 +2,6 @@
 
 #![allow(dead_code)]
 
-use std::io::Read;
 use std::path::PathBuf;
 
 /// `../shared/data` beside the repository (or `$TNT_SHARED_DATA`); panics with a clear message if absent.
@@ -22,14 +21,4 @@ pub fn shared_data() -> PathBuf {
 /// This crate's fixture folder.
 pub fn fixtures() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
-}
-
-/// Reads a gzipped fixture file.
-pub fn gunzip(path: &std::path::Path) -> Vec<u8> {
-    let f = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut out = Vec::new();
-    flate2::read::GzDecoder::new(f)
-        .read_to_end(&mut out)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    out
 }

@@ -99,8 +99,12 @@ fn matches_trackeval_on_real_trackers() {
                         .join("trackers")
                         .join(tracker)
                         .join(format!("{}.txt.gz", g.seq.name()));
-                    parse_tracks(&common::gunzip(&f), &f, Some(g.seq.info.seq_length))
-                        .expect("tracker file parses")
+                    parse_tracks(
+                        &tnt_mot::records::read_file(&f).unwrap(),
+                        &f,
+                        Some(g.seq.info.seq_length),
+                    )
+                    .expect("tracker file parses")
                 })
                 .collect();
             for (split, want) in splits.as_object().expect("splits") {

@@ -1,0 +1,34 @@
+//! Helpers shared by the `tnt` end-to-end tests.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use assert_cmd::Command;
+
+/// `../shared/data` beside the repository (or `$TNT_SHARED_DATA`); panics with a clear message if absent.
+pub fn shared() -> PathBuf {
+    let p = std::env::var_os("TNT_SHARED_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
+    assert!(
+        p.join("MOT17/train").is_dir() && p.join("MOT15/train/PETS09-S2L1").is_dir(),
+        "shared data missing at {}",
+        p.display()
+    );
+    p
+}
+
+/// The `tnt` binary under test.
+pub fn tnt() -> Command {
+    Command::cargo_bin("tnt").unwrap()
+}
+
+/// A checked-in tracker fixture of tnt-mot, decompressed.
+pub fn fixture_tracker(name: &str, seq: &str) -> Vec<u8> {
+    let f = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../tnt-mot/tests/data/trackers")
+        .join(name)
+        .join(format!("{seq}.txt.gz"));
+    tnt_mot::records::read_file(&f).unwrap()
+}
