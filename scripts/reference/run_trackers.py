@@ -65,16 +65,17 @@ def round_valid(rows):
     return out
 
 
-def run_sort(seq_dir):
+def run_sort(seq_dir, first=1, last=None):
+    """SORT over frames first..last (default: the whole sequence), restarted at `first`."""
     from sort import tracker as sort_tracker
 
     info = read_seqinfo(seq_dir)
-    seq_length = int(info["seqLength"])
+    seq_length = int(info["seqLength"]) if last is None else last
     frames, boxes, scores = load_det_array(seq_dir)
     sort_tracker.KalmanBoxTracker.count = 0  # ids restart per sequence
     trk = sort_tracker.SortTracker(max_age=1, min_hits=3, iou_threshold=0.3)
     rows = []
-    for frame in range(1, seq_length + 1):
+    for frame in range(first, seq_length + 1):
         m = frames == frame
         b = boxes[m]
         # [x1, y1, x2, y2, score, class]
@@ -86,11 +87,12 @@ def run_sort(seq_dir):
     return rows
 
 
-def run_bytetrack(seq_dir, normalise_scores):
+def run_bytetrack(seq_dir, normalise_scores, first=1, last=None):
+    """ByteTrack over frames first..last (default: the whole sequence), restarted at `first`."""
     from cjm_byte_track.core import BYTETracker
 
     info = read_seqinfo(seq_dir)
-    seq_length = int(info["seqLength"])
+    seq_length = int(info["seqLength"]) if last is None else last
     fps = int(info["frameRate"])
     hw = (int(info["imHeight"]), int(info["imWidth"]))
     frames, boxes, scores = load_det_array(seq_dir)
@@ -99,7 +101,7 @@ def run_bytetrack(seq_dir, normalise_scores):
         scores = (scores - lo) / (hi - lo)
     trk = BYTETracker(track_thresh=0.25, track_buffer=30, match_thresh=0.8, frame_rate=fps)
     rows = []
-    for frame in range(1, seq_length + 1):
+    for frame in range(first, seq_length + 1):
         m = frames == frame
         b = boxes[m]
         dets = np.column_stack([b[:, 0], b[:, 1], b[:, 0] + b[:, 2], b[:, 1] + b[:, 3], scores[m]]) \
