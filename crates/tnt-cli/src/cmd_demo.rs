@@ -62,6 +62,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
     for (name, extra) in [
         ("tracklets-only", vec!["passes=0".to_string()]),
         ("tnt", vec![]),
+        ("tnt-motion-cost", vec!["cost=motion".to_string()]),
     ] {
         let mut sets = a.set.clone();
         sets.extend(extra);

@@ -62,6 +62,22 @@ pub struct TrackArgs {
 pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeScorer>> {
     match cfg.cost {
         CostKind::Motion => Ok(Box::new(MotionCost { cfg: cfg.clone() })),
+        CostKind::Linear => {
+            let model = match model {
+                Some(path) => {
+                    let text = std::fs::read_to_string(path)
+                        .with_context(|| format!("reading {}", path.display()))?;
+                    crate::nn::linear_from_toml(&text, &path.display().to_string())?
+                }
+                None => {
+                    crate::nn::linear_from_toml(crate::nn::DEFAULT_LINEAR, "built-in linear model")?
+                }
+            };
+            Ok(Box::new(tnt_track::linear::LinearCost {
+                model,
+                cfg: cfg.clone(),
+            }))
+        }
         CostKind::Trackletnet => {
             let scorer = match model {
                 Some(path) => tnt_nn::Scorer::load(path).with_context(|| {
@@ -134,8 +150,14 @@ pub fn run(a: TrackArgs) -> Result<()> {
         .context("an input folder is required (a benchmark root or a sequence)")?;
     let out = a.out.as_deref().context("--out is required")?;
     let mut cfg = settings::load(a.config.as_deref(), &a.set)?;
-    if a.model.is_some() && !a.set.iter().any(|s| s.trim_start().starts_with("cost")) {
-        cfg.cost = CostKind::Trackletnet;
+    if let Some(m) = a.model.as_deref() {
+        if !a.set.iter().any(|s| s.trim_start().starts_with("cost")) {
+            cfg.cost = if m.extension().is_some_and(|e| e == "toml") {
+                CostKind::Linear
+            } else {
+                CostKind::Trackletnet
+            };
+        }
     }
     let seqs = tnt_mot::discover(input, a.seqs.as_deref())?;
     let scorer = scorer(&cfg, a.model.as_deref())?;

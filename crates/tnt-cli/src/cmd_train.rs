@@ -7,6 +7,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use tnt_mot::FrameSel;
 use tnt_nn::{roc_auc, TrackletNetConfig, TrainConfig, Trainer};
+use tnt_track::edges::{edge_round, EdgeAugment, EdgePool, EdgeRound};
+use tnt_track::linear::{edge_features, LinearModel, FEATURE_NAMES, N_FEATURES};
+use tnt_track::rng::Rng;
 use tnt_track::training::{train_seq, PairSampler, SamplerConfig, TrainSeq};
 
 use crate::nn::to_pair_batch;
@@ -25,7 +28,8 @@ pub struct TrainArgs {
     /// Output model file (safetensors with the configuration inside).
     #[arg(long)]
     pub out: PathBuf,
-    /// Network: `fast` (ours) or `paper` (the original architecture).
+    /// Model: `fast` (our TrackletNet), `paper` (the original TrackletNet) or `linear` (a logistic
+    /// model over pair features, fitted on the tracker's own edges; written as TOML).
     #[arg(long, default_value = "fast")]
     pub arch: String,
     /// Frames whose ground truth trains the model.
@@ -58,6 +62,60 @@ pub struct TrainArgs {
     /// Fraction of negatives drawn among pairs that pass the tracker's neighbour gate (0 = original rule).
     #[arg(long, default_value_t = 0.0)]
     pub hard_negatives: f64,
+    /// Fraction of training windows drawn from the tracker's own graph edges (tracklets generated
+    /// from the public detections of --frames, labelled by ground truth) instead of gt-cut pairs.
+    #[arg(long, default_value_t = 0.0)]
+    pub edges: f64,
+    /// Tracklet-generation rounds per sequence for --edges (round 0 unaugmented, the others with
+    /// dropped and jittered detections).
+    #[arg(long, default_value_t = 16)]
+    pub edge_rounds: usize,
+    /// Detection file, relative to each sequence folder, for --edges.
+    #[arg(long, default_value = "det/det.txt")]
+    pub det: PathBuf,
+    /// L2 penalty of the linear model's weights.
+    #[arg(long, default_value_t = 1.0)]
+    pub l2: f64,
+    /// Added to the linear model's logit after the class-balanced fit: the clustering's prior for
+    /// linking (1.0 tuned on the MOT17 first halves).
+    #[arg(long, default_value_t = 1.0)]
+    pub link_prior: f64,
+}
+
+/// Labelled tracker edges of every sequence's `frames`, `rounds` generation rounds each.
+fn edge_pool(a: &TrainArgs, frames: FrameSel, rounds: usize, seed: u64) -> Result<EdgePool> {
+    use rayon::prelude::*;
+    let seqs = tnt_mot::discover(&a.data, None)?;
+    let cfg = tnt_track::TrackerConfig::default();
+    let aug = EdgeAugment {
+        rounds,
+        ..Default::default()
+    };
+    let per_seq: Vec<Result<Vec<EdgeRound>>> = seqs
+        .par_iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let len = s.info.seq_length;
+            let (gt, _) = tnt_mot::records::load_gt(&s.gt_path(), None, Some(len))?;
+            let det_path = s.dir.join(&a.det);
+            let dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
+            let range = frames.resolve(len)?;
+            let image = s
+                .info
+                .image_size()
+                .map(|(w, h)| (w as f64, h as f64))
+                .unwrap_or((1920.0, 1080.0));
+            let mut rng = Rng::new(seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+            Ok((0..aug.rounds.max(1))
+                .map(|r| edge_round(&dets, &gt, range, image, &cfg, &aug, &mut rng, r))
+                .collect())
+        })
+        .collect();
+    let mut all = Vec::new();
+    for r in per_seq {
+        all.extend(r?);
+    }
+    Ok(EdgePool::new(all))
 }
 
 fn sequences(a: &TrainArgs, frames: FrameSel) -> Result<Vec<TrainSeq>> {
@@ -82,12 +140,79 @@ fn sequences(a: &TrainArgs, frames: FrameSel) -> Result<Vec<TrainSeq>> {
     Ok(out)
 }
 
+/// Features and labels of every edge of a pool.
+fn edge_matrix(
+    pool: &EdgePool,
+    cfg: &tnt_track::TrackerConfig,
+) -> (Vec<[f64; N_FEATURES]>, Vec<u8>) {
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    for r in pool.rounds() {
+        for &(i, j, l) in &r.edges {
+            x.push(edge_features(&r.tracklets[i], &r.tracklets[j], cfg, 1080.0));
+            y.push(l);
+        }
+    }
+    (x, y)
+}
+
+/// `tnt train --arch linear`: fits the logistic edge model on the tracker's own first-half edges.
+fn run_linear(a: &TrainArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let cfg = tnt_track::TrackerConfig::default();
+    let pool = edge_pool(a, a.frames, a.edge_rounds, a.seed)?;
+    let (x, y) = edge_matrix(&pool, &cfg);
+    let (s, d) = pool.counts();
+    eprintln!(
+        "fitting the linear edge model on {} edges of {} ({s} same-object, {d} two-object; {} rounds)",
+        x.len(),
+        a.frames,
+        a.edge_rounds
+    );
+    let mut model = LinearModel::fit(&x, &y, a.l2).map_err(anyhow::Error::msg)?;
+    model.bias += a.link_prior;
+    let report = |name: &str, x: &[[f64; N_FEATURES]], y: &[u8]| {
+        let probs: Vec<f32> = x
+            .iter()
+            .map(|r| (1.0 / (1.0 + (-model.logit(r)).exp())) as f32)
+            .collect();
+        let acc = probs
+            .iter()
+            .zip(y)
+            .filter(|(p, &l)| (**p > 0.5) == (l == 0))
+            .count() as f64
+            / y.len().max(1) as f64;
+        eprintln!(
+            "{name}: {} edges, acc {acc:.4}, AUC {:.4}",
+            y.len(),
+            roc_auc(&probs, y)
+        );
+    };
+    report("train edges", &x, &y);
+    let val = edge_pool(a, a.val_frames, 1, a.seed)?;
+    let (vx, vy) = edge_matrix(&val, &cfg);
+    report(&format!("val edges ({})", a.val_frames), &vx, &vy);
+    for (k, name) in FEATURE_NAMES.iter().enumerate() {
+        tracing::info!("{name}: weight {:.4}", model.weights[k]);
+    }
+    let text = crate::nn::linear_to_toml(&model)?;
+    tnt_mot::records::write_atomic(&a.out, text.as_bytes())
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    eprintln!(
+        "saved {} after {:.1} s",
+        a.out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
 /// Runs `tnt train`.
 pub fn run(a: TrainArgs) -> Result<()> {
     let net = match a.arch.as_str() {
         "fast" => TrackletNetConfig::fast(0),
         "paper" => TrackletNetConfig::paper(0),
-        other => bail!("--arch {other}: expected fast or paper"),
+        "linear" => return run_linear(&a),
+        other => bail!("--arch {other}: expected fast, paper or linear"),
     };
     let train = sequences(&a, a.frames)?;
     let val = sequences(&a, a.val_frames)?;
@@ -97,6 +222,20 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ..Default::default()
     };
     let mut sampler = PairSampler::new(train, scfg.clone(), a.seed);
+    // Validation on the tracker's own second-half edges (unaugmented): the pairs that matter.
+    let val_edges = edge_pool(&a, a.val_frames, 1, a.seed)?;
+    let val_edge_batch = to_pair_batch(val_edges.all(4, net.window), true);
+    if a.edges > 0.0 {
+        let pool = edge_pool(&a, a.frames, a.edge_rounds, a.seed)?;
+        let (s, d) = pool.counts();
+        eprintln!(
+            "tracker edges from {}: {s} same-object, {d} two-object ({} rounds); {:.0}% of windows",
+            a.frames,
+            a.edge_rounds,
+            100.0 * a.edges
+        );
+        sampler = sampler.with_edges(pool, a.edges.min(1.0));
+    }
     let mut val_sampler = PairSampler::new(
         val,
         SamplerConfig {
@@ -141,8 +280,14 @@ pub fn run(a: TrainArgs) -> Result<()> {
         if step % a.checkpoint_every == 0 || step == a.steps {
             let (vl, va, probs) = trainer.try_evaluate(&val_batch)?;
             let auc = roc_auc(&probs, val_batch.labels.as_deref().unwrap_or_default());
+            let (el, ea, eprobs) = trainer.try_evaluate(&val_edge_batch)?;
+            let eauc = roc_auc(
+                &eprobs,
+                val_edge_batch.labels.as_deref().unwrap_or_default(),
+            );
             let msg = format!(
-                "step {step}: train loss {ema_loss:.4} acc {ema_acc:.4} | val loss {vl:.4} acc {va:.4} AUC {auc:.4} | {:.0} s",
+                "step {step}: train loss {ema_loss:.4} acc {ema_acc:.4} | val pairs loss {vl:.4} acc {va:.4} AUC {auc:.4} | val edges ({}) loss {el:.4} acc {ea:.4} AUC {eauc:.4} | {:.0} s",
+                val_edge_batch.b,
                 t0.elapsed().as_secs_f64()
             );
             bar.suspend(|| eprintln!("{msg}"));

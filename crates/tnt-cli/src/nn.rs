@@ -11,6 +11,10 @@ use tnt_track::window::{track_features, Placement, TrackFeatures, WindowBatch};
 /// `tnt train ../shared/data/MOT17/train --arch fast --steps 10000 --decay-steps 4000 --seed 0 --checkpoint-every 10000 --out models/trackletnet-fast.safetensors`.
 pub const DEFAULT_MODEL: &[u8] = include_bytes!("../../../models/trackletnet-fast.safetensors");
 
+/// The shipped linear edge model (`models/edge-linear.toml`), fitted by
+/// `tnt train ../shared/data/MOT17/train --arch linear --edge-rounds 1 --seed 0 --out models/edge-linear.toml`.
+pub const DEFAULT_LINEAR: &str = include_str!("../../../models/edge-linear.toml");
+
 /// Loads the shipped default model onto the CPU.
 pub fn default_scorer() -> tnt_nn::Result<Scorer> {
     let device = tnt_nn::cpu_device();
@@ -75,4 +79,47 @@ impl EdgeScorer for TrackletNetCost {
         }
         Ok(costs)
     }
+}
+
+/// The model-file format tag of linear edge models.
+pub const LINEAR_FORMAT: &str = "tnt-linear-edge-model/1";
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct LinearFile {
+    format: String,
+    features: Vec<String>,
+    model: tnt_track::linear::LinearModel,
+}
+
+/// Serialises a linear edge model as TOML, with its format tag and feature names.
+pub fn linear_to_toml(m: &tnt_track::linear::LinearModel) -> anyhow::Result<String> {
+    let f = LinearFile {
+        format: LINEAR_FORMAT.into(),
+        features: tnt_track::linear::FEATURE_NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        model: m.clone(),
+    };
+    Ok(toml::to_string(&f)?)
+}
+
+/// Parses and checks a linear edge model file's text (`what` names it in errors).
+pub fn linear_from_toml(text: &str, what: &str) -> anyhow::Result<tnt_track::linear::LinearModel> {
+    let f: LinearFile = toml::from_str(text)
+        .map_err(|e| anyhow::anyhow!("{what}: not a linear edge model: {e}"))?;
+    if f.format != LINEAR_FORMAT {
+        anyhow::bail!("{what}: format `{}`, expected `{LINEAR_FORMAT}`", f.format);
+    }
+    let names: Vec<&str> = f.features.iter().map(|s| s.as_str()).collect();
+    if names != tnt_track::linear::FEATURE_NAMES {
+        anyhow::bail!(
+            "{what}: features {names:?} do not match this tracker's {:?}",
+            tnt_track::linear::FEATURE_NAMES
+        );
+    }
+    f.model
+        .validate()
+        .map_err(|e| anyhow::anyhow!("{what}: {e}"))?;
+    Ok(f.model)
 }

@@ -70,7 +70,7 @@ fn real_sequences_stay_above_a_floor_and_runs_are_deterministic() {
         c["IDF1"].as_f64().unwrap(),
         c["MOTA"].as_f64().unwrap(),
     );
-    // Measured 2026-12: HOTA 0.59, IDF1 0.67, MOTA 0.57 on MOT17-09 second half (motion cost).
+    // Measured 2026-12: HOTA 0.59, IDF1 0.67, MOTA 0.58 on MOT17-09 second half (linear cost; motion: 0.59/0.66/0.62).
     assert!(
         hota > 0.52 && idf1 > 0.58 && mota > 0.50,
         "HOTA {hota} IDF1 {idf1} MOTA {mota}"
@@ -226,4 +226,52 @@ fn demo_prints_metrics() {
         .parse()
         .unwrap();
     assert!(hota > 60.0 && hota > base + 20.0, "{text}");
+}
+
+#[test]
+fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
+    let root = shared().join("MOT17/train/MOT17-09-FRCNN");
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("lin.toml");
+    let o = tnt()
+        .arg("train")
+        .arg(&root)
+        .args(["--arch", "linear", "--edge-rounds", "2", "--out"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("val edges"), "{err}");
+    let text = std::fs::read_to_string(&model).unwrap();
+    assert!(text.contains("tnt-linear-edge-model/1"));
+    let out = dir.path().join("res");
+    tnt()
+        .arg("track")
+        .arg(&root)
+        .args(["--frames", "second-half", "--model"])
+        .arg(&model)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(out.join("MOT17-09-FRCNN.txt").exists());
+    // A model whose feature list does not match is refused, naming the file.
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, text.replace("\"gap\"", "\"gap_frames\"")).unwrap();
+    let o = tnt()
+        .arg("track")
+        .arg(&root)
+        .arg("--model")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("x"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("features"),
+        "{err}"
+    );
 }

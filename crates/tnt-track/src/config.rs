@@ -20,6 +20,8 @@ pub enum CostKind {
     Trackletnet,
     /// A hand-made motion cost (extrapolation error, size change, gap length).
     Motion,
+    /// A logistic model over pair features, fitted by `tnt train --arch linear` on tracker edges.
+    Linear,
 }
 
 /// Which clustering moves are enabled.
@@ -63,7 +65,8 @@ pub struct TrackerConfig {
     pub search_radius: f64,
     /// Frames per tracklet used to fit the motion line at the gap.
     pub gate_fit_frames: usize,
-    /// Edge cost source.
+    /// Edge cost source (default `linear`, the shipped model fitted on MOT17 first-half tracker edges:
+    /// it beat `motion` and the shipped TrackletNet on the first halves).
     pub cost: CostKind,
     /// Per-cluster cost bias b.
     pub cost_bias: f64,
@@ -95,6 +98,17 @@ pub struct TrackerConfig {
     pub motion_size_weight: f64,
     /// Hand-made motion cost: weight of gap / max_gap.
     pub motion_gap_weight: f64,
+    /// Estimate camera motion from the tracklets themselves and link, score and interpolate in the
+    /// stabilised frame (a no-op when the camera is found static).
+    pub ego_motion: bool,
+    /// Camera-motion estimate: tracklets that must span a frame step for it to get its own estimate.
+    pub ego_min_votes: usize,
+    /// Camera-motion estimate: a median step below this many pixels means a static camera.
+    pub ego_deadband: f64,
+    /// Camera-motion estimate: include a zoom (scale) term.
+    pub ego_scale: bool,
+    /// Camera-motion estimate: median-filter half window over frame steps.
+    pub ego_smooth: usize,
 }
 
 impl Default for TrackerConfig {
@@ -113,7 +127,7 @@ impl Default for TrackerConfig {
             max_overlap: 4,
             search_radius: 1.0,
             gate_fit_frames: 10,
-            cost: CostKind::Motion,
+            cost: CostKind::Linear,
             cost_bias: 0.0,
             edge_offset: 0.0,
             passes: 20,
@@ -129,6 +143,11 @@ impl Default for TrackerConfig {
             motion_err_weight: 6.0,
             motion_size_weight: 4.0,
             motion_gap_weight: 2.0,
+            ego_motion: false,
+            ego_min_votes: 3,
+            ego_deadband: 0.5,
+            ego_scale: false,
+            ego_smooth: 5,
         }
     }
 }

@@ -9,6 +9,7 @@ use crate::cluster::{cluster, ClusterStats};
 use crate::config::TrackerConfig;
 use crate::cost::EdgeScorer;
 use crate::detections::prepare;
+use crate::egomotion::{CameraPath, Compensated, EgoOptions};
 use crate::graph::build;
 use crate::motion::MotionModel;
 use crate::tracklet::{generate, AppearanceSim, Tracklet};
@@ -26,6 +27,8 @@ pub struct RunStats {
     pub edges: usize,
     /// Output trajectories.
     pub trajectories: usize,
+    /// Whether camera motion was estimated and compensated.
+    pub camera_moves: bool,
     /// Clustering statistics.
     pub clustering: ClusterStats,
     /// Seconds in tracklet generation.
@@ -86,20 +89,47 @@ pub fn track(
     let t0 = Instant::now();
     let (dets, off) = prepare(&local, len, cfg.det_thresh, cfg.merge_iou, seq.image);
     stats.detections = dets.len();
-    let tracklets = generate(&dets, &off, len, motion, appearance, cfg);
+    let mut tracklets = generate(&dets, &off, len, motion, appearance, cfg);
+    let mut path = CameraPath::identity(len);
+    if cfg.ego_motion {
+        let ego = EgoOptions::from_config(cfg);
+        let first = CameraPath::estimate(&tracklets, len, &ego);
+        if !first.is_identity() {
+            // Regenerate with prediction in the stabilised frame, then re-estimate from the better tracklets.
+            let comp = Compensated {
+                inner: motion,
+                path: &first,
+            };
+            tracklets = generate(&dets, &off, len, &comp, appearance, cfg);
+            path = CameraPath::estimate(&tracklets, len, &ego);
+        }
+    }
     stats.tracklets = tracklets.len();
+    stats.camera_moves = !path.is_identity();
+    let stable;
+    let work: &[Tracklet] = if path.is_identity() {
+        &tracklets
+    } else {
+        stable = path.stabilise(&tracklets);
+        &stable
+    };
     let t1 = Instant::now();
-    let graph = build(&tracklets, cfg);
+    let graph = build(work, cfg);
     stats.edges = graph.edges.len();
     let t2 = Instant::now();
-    let mut costs = scorer.costs(&tracklets, &graph, seq.image.unwrap_or((1920.0, 1080.0)))?;
+    let mut costs = scorer.costs(work, &graph, seq.image.unwrap_or((1920.0, 1080.0)))?;
     if cfg.edge_offset != 0.0 {
         costs.iter_mut().for_each(|c| *c += cfg.edge_offset);
     }
     let t3 = Instant::now();
-    let (clusters, cstats) = cluster(&tracklets, &graph, &costs, cfg);
+    let (clusters, cstats) = cluster(work, &graph, &costs, cfg);
     let t4 = Instant::now();
-    let records = crate::trajectory::trajectories(&tracklets, &clusters, cfg, shift);
+    let mut records = crate::trajectory::trajectories(work, &clusters, cfg, shift);
+    if !path.is_identity() {
+        for r in &mut records {
+            r.bbox = path.to_image(r.frame - shift, &r.bbox);
+        }
+    }
     stats.trajectories = clusters.len();
     stats.clustering = cstats;
     stats.t_tracklets = (t1 - t0).as_secs_f64();

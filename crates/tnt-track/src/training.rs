@@ -140,6 +140,8 @@ pub struct PairSampler {
     /// Per sequence: pairs of co-existing track indices.
     coexist: Vec<Vec<(usize, usize)>>,
     seq_weights: Vec<f64>,
+    /// Tracker edges mixed into every batch, with the fraction of windows drawn from them.
+    edges: Option<(crate::edges::EdgePool, f64)>,
 }
 
 impl PairSampler {
@@ -170,7 +172,14 @@ impl PairSampler {
             rng: Rng::new(seed),
             coexist,
             seq_weights,
+            edges: None,
         }
+    }
+
+    /// Draws a fraction `frac` of every batch's windows from labelled tracker edges instead of gt cuts.
+    pub fn with_edges(mut self, pool: crate::edges::EdgePool, frac: f64) -> PairSampler {
+        self.edges = Some((pool, frac));
+        self
     }
 
     /// Cuts a trajectory into jittered tracklets (reference 4.2).
@@ -276,6 +285,14 @@ impl PairSampler {
             } else {
                 1
             };
+            if let Some((pool, frac)) = &self.edges {
+                if self.rng.chance(*frac) {
+                    if pool.push(label, &mut self.rng, self.cfg.gap_noise, &mut out) {
+                        want[label as usize] -= 1;
+                    }
+                    continue;
+                }
+            }
             let (x, y) = if label == 0 {
                 let t = self.rng.below(self.seqs[s].tracks.len());
                 let parts = self.split(s, t, c);

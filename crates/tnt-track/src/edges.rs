@@ -1,0 +1,364 @@
+//! Training pairs from the tracker's own graph: tracklets generated from (augmented) public detections,
+//! every neighbour edge labelled by ground truth. These are the pairs TrackletNet scores at tracking
+//! time (real detection noise, real breaks, false-positive tracklets), unlike gt-cut pairs.
+
+use tnt_mot::records::PEDESTRIAN;
+use tnt_mot::{BBox, Detection, GtRecord};
+
+use crate::config::{Matcher, TrackerConfig};
+use crate::detections::prepare;
+use crate::graph::build;
+use crate::motion::ConstantVelocity;
+use crate::rng::Rng;
+use crate::tracklet::{associate, generate, NoAppearance, Tracklet};
+use crate::window::{track_features, Placement, TrackFeatures, WindowBatch};
+
+/// What ground truth says a tracklet is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Identity {
+    /// Most of its boxes match this pedestrian.
+    Object(i64),
+    /// None of its boxes match any ground-truth box: a false positive.
+    Background,
+    /// Mixed, or mostly matching ignored ground truth: its edges teach nothing reliable.
+    Unknown,
+}
+
+/// Detection augmentation applied before each generation round.
+#[derive(Debug, Clone)]
+pub struct EdgeAugment {
+    /// Generation rounds per sequence (round 0 is always the unaugmented detections).
+    pub rounds: usize,
+    /// Largest fraction of detections dropped in a round (drawn uniformly from 0..this).
+    pub max_drop: f64,
+    /// Box jitter standard deviation, fraction of the box size.
+    pub jitter: f64,
+}
+
+impl Default for EdgeAugment {
+    fn default() -> Self {
+        EdgeAugment {
+            rounds: 16,
+            max_drop: 0.03,
+            jitter: 0.01,
+        }
+    }
+}
+
+/// Labels each tracklet: per frame, detections are matched to ground-truth boxes (Hungarian, IoU >= 0.5,
+/// all gt rows including ignored ones); a tracklet is the object that at least half its boxes match.
+pub fn identities(tracklets: &[Tracklet], gt: &[GtRecord]) -> Vec<Identity> {
+    let mut by_frame: std::collections::HashMap<u32, Vec<&GtRecord>> = Default::default();
+    for r in gt {
+        by_frame.entry(r.frame).or_default().push(r);
+    }
+    // Boxes of all tracklets per frame: (tracklet, box).
+    let mut boxes: std::collections::BTreeMap<u32, Vec<(usize, BBox)>> = Default::default();
+    for (i, t) in tracklets.iter().enumerate() {
+        for (k, b) in t.boxes.iter().enumerate() {
+            boxes.entry(t.start + k as u32).or_default().push((i, *b));
+        }
+    }
+    // Per tracklet: matched gt (id, considered) per box.
+    let mut hits: Vec<Vec<(i64, bool)>> = vec![Vec::new(); tracklets.len()];
+    let mut scores = Vec::new();
+    for (f, tb) in &boxes {
+        let Some(g) = by_frame.get(f) else { continue };
+        scores.clear();
+        for (_, b) in tb {
+            scores.extend(g.iter().map(|r| b.iou(&r.bbox)));
+        }
+        for (ti, gi) in associate(&scores, tb.len(), g.len(), 0.5, Matcher::Hungarian) {
+            let r = g[gi];
+            hits[tb[ti].0].push((r.id, r.consider && r.class == PEDESTRIAN));
+        }
+    }
+    tracklets
+        .iter()
+        .zip(&hits)
+        .map(|(t, h)| {
+            if h.is_empty() {
+                return Identity::Background;
+            }
+            let mut ids: Vec<(i64, bool)> = h.clone();
+            ids.sort_unstable();
+            let (mut best, mut run, mut best_n) = (ids[0], 0usize, 0usize);
+            for k in 0..ids.len() {
+                run = if k > 0 && ids[k] == ids[k - 1] {
+                    run + 1
+                } else {
+                    1
+                };
+                if run > best_n {
+                    best_n = run;
+                    best = ids[k];
+                }
+            }
+            if best.1 && 2 * best_n >= t.len() {
+                Identity::Object(best.0)
+            } else {
+                Identity::Unknown
+            }
+        })
+        .collect()
+}
+
+/// Whether an edge between two labelled tracklets is the same object (`Some(0)`), two objects
+/// (`Some(1)`), or unreliable (`None`). Labels follow TrackletNet's: 0 = same.
+pub fn edge_label(a: Identity, b: Identity) -> Option<u8> {
+    match (a, b) {
+        (Identity::Object(x), Identity::Object(y)) => Some(u8::from(x != y)),
+        (Identity::Unknown, _) | (_, Identity::Unknown) => None,
+        _ => Some(1),
+    }
+}
+
+/// One round's tracklets and its labelled edges `(first, second, label)`, `first` ending first.
+#[derive(Debug, Clone, Default)]
+pub struct EdgeRound {
+    /// The round's tracklets.
+    pub tracklets: Vec<Tracklet>,
+    /// What ground truth says each tracklet is.
+    pub identities: Vec<Identity>,
+    /// Window features of every tracklet.
+    pub features: Vec<TrackFeatures>,
+    /// Labelled edges.
+    pub edges: Vec<(usize, usize, u8)>,
+}
+
+/// Generates tracklets from `dets` (frames `first..=last`, renumbered from 1) with `cfg`, after the
+/// round's augmentation, builds the graph and labels its edges with `gt` (same frames).
+#[allow(clippy::too_many_arguments)]
+pub fn edge_round(
+    dets: &[Detection],
+    gt: &[GtRecord],
+    (first, last): (u32, u32),
+    image: (f64, f64),
+    cfg: &TrackerConfig,
+    aug: &EdgeAugment,
+    rng: &mut Rng,
+    round: usize,
+) -> EdgeRound {
+    let len = last + 1 - first;
+    let shift = first - 1;
+    let drop = if round == 0 {
+        0.0
+    } else {
+        rng.range(0.0, aug.max_drop)
+    };
+    let jitter = if round == 0 { 0.0 } else { aug.jitter };
+    let mut local = Vec::with_capacity(dets.len());
+    for d in dets.iter().filter(|d| d.frame >= first && d.frame <= last) {
+        if drop > 0.0 && rng.chance(drop) {
+            continue;
+        }
+        let mut b = d.bbox;
+        if jitter > 0.0 {
+            let (w, h) = (b.w, b.h);
+            b = BBox::new(
+                b.x + rng.normal() * jitter * w,
+                b.y + rng.normal() * jitter * h,
+                (w * (1.0 + rng.normal() * jitter)).max(1.0),
+                (h * (1.0 + rng.normal() * jitter)).max(1.0),
+            );
+        }
+        local.push(Detection {
+            frame: d.frame - shift,
+            bbox: b,
+            ..*d
+        });
+    }
+    let local_gt: Vec<GtRecord> = gt
+        .iter()
+        .filter(|r| r.frame >= first && r.frame <= last)
+        .map(|r| GtRecord {
+            frame: r.frame - shift,
+            ..*r
+        })
+        .collect();
+    let (kept, off) = prepare(&local, len, cfg.det_thresh, cfg.merge_iou, Some(image));
+    let motion = ConstantVelocity {
+        frames: cfg.linear_pred_frames,
+    };
+    let tracklets = generate(&kept, &off, len, &motion, &NoAppearance, cfg);
+    let ids = identities(&tracklets, &local_gt);
+    let graph = build(&tracklets, cfg);
+    let none = |_: usize, _: &mut [f32]| {};
+    let features = tracklets
+        .iter()
+        .map(|t| track_features(t, image, 0, &none))
+        .collect();
+    let edges = graph
+        .edges
+        .iter()
+        .filter_map(|&(i, j)| {
+            let (a, b) = if (tracklets[i].end(), i) <= (tracklets[j].end(), j) {
+                (i, j)
+            } else {
+                (j, i)
+            };
+            edge_label(ids[a], ids[b]).map(|l| (a, b, l))
+        })
+        .collect();
+    EdgeRound {
+        tracklets,
+        identities: ids,
+        features,
+        edges,
+    }
+}
+
+/// A pool of labelled tracker edges from which balanced batches are drawn.
+#[derive(Debug, Clone, Default)]
+pub struct EdgePool {
+    rounds: Vec<EdgeRound>,
+    /// `(round, edge)` of every same-object edge.
+    same: Vec<(usize, usize)>,
+    /// `(round, edge)` of every two-object edge.
+    diff: Vec<(usize, usize)>,
+}
+
+impl EdgePool {
+    /// Pools the rounds' edges.
+    pub fn new(rounds: Vec<EdgeRound>) -> EdgePool {
+        let mut same = Vec::new();
+        let mut diff = Vec::new();
+        for (r, round) in rounds.iter().enumerate() {
+            for (e, &(_, _, l)) in round.edges.iter().enumerate() {
+                if l == 0 { &mut same } else { &mut diff }.push((r, e));
+            }
+        }
+        EdgePool { rounds, same, diff }
+    }
+    /// Same-object and two-object edge counts.
+    pub fn counts(&self) -> (usize, usize) {
+        (self.same.len(), self.diff.len())
+    }
+    /// Appends one edge's window (`label` 0 or 1, drawn uniformly within its class) to `out`;
+    /// false when that class is empty.
+    pub fn push(&self, label: u8, rng: &mut Rng, gap_noise: bool, out: &mut WindowBatch) -> bool {
+        let pool = if label == 0 { &self.same } else { &self.diff };
+        if pool.is_empty() {
+            return false;
+        }
+        let (r, e) = pool[rng.below(pool.len())];
+        let round = &self.rounds[r];
+        let (a, b, l) = round.edges[e];
+        let mut noise = Rng::new(rng.next_u64());
+        out.push(
+            &round.features[a],
+            &round.features[b],
+            Placement::Inference,
+            if gap_noise { Some(&mut noise) } else { None },
+        );
+        out.labels.push(l);
+        true
+    }
+    /// The rounds.
+    pub fn rounds(&self) -> &[EdgeRound] {
+        &self.rounds
+    }
+    /// All edges in order, as one batch (for validation).
+    pub fn all(&self, rows: usize, t: usize) -> WindowBatch {
+        let mut out = WindowBatch::new(rows, t);
+        for round in &self.rounds {
+            for &(a, b, l) in &round.edges {
+                out.push(
+                    &round.features[a],
+                    &round.features[b],
+                    Placement::Inference,
+                    None,
+                );
+                out.labels.push(l);
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gt(id: i64, frames: std::ops::RangeInclusive<u32>, x: f64) -> Vec<GtRecord> {
+        frames
+            .map(|f| GtRecord {
+                frame: f,
+                id,
+                bbox: BBox::new(x + 2.0 * f as f64, 100.0, 40.0, 100.0),
+                consider: true,
+                class: PEDESTRIAN,
+                visibility: 1.0,
+            })
+            .collect()
+    }
+
+    fn det(r: &GtRecord) -> Detection {
+        Detection {
+            frame: r.frame,
+            bbox: r.bbox,
+            score: 1.0,
+        }
+    }
+
+    #[test]
+    fn broken_track_gives_a_same_edge_and_a_false_positive_a_different_one() {
+        let g = gt(7, 1..=60, 100.0);
+        // Object 7 detected in frames 1..=20 and 26..=60 (a gap), plus a false positive near its path.
+        let mut dets: Vec<Detection> = g
+            .iter()
+            .filter(|r| r.frame <= 20 || r.frame >= 26)
+            .map(det)
+            .collect();
+        for f in 22..=30u32 {
+            dets.push(Detection {
+                frame: f,
+                bbox: BBox::new(100.0 + 2.0 * f as f64 + 60.0, 100.0, 40.0, 100.0),
+                score: 1.0,
+            });
+        }
+        let cfg = TrackerConfig {
+            search_radius: 3.0,
+            ..Default::default()
+        };
+        let mut rng = Rng::new(1);
+        let r = edge_round(
+            &dets,
+            &g,
+            (1, 60),
+            (1920.0, 1080.0),
+            &cfg,
+            &EdgeAugment::default(),
+            &mut rng,
+            0,
+        );
+        assert_eq!(r.features.len(), 3);
+        let labels: Vec<u8> = r.edges.iter().map(|e| e.2).collect();
+        assert!(labels.contains(&0), "{:?}", r.edges);
+        assert!(labels.contains(&1), "{:?}", r.edges);
+        let pool = EdgePool::new(vec![r]);
+        let (s, d) = pool.counts();
+        assert_eq!(s, 1);
+        assert!(d >= 1);
+        let mut b = WindowBatch::new(4, 64);
+        assert!(pool.push(0, &mut rng, false, &mut b));
+        assert_eq!(b.labels, vec![0]);
+    }
+
+    #[test]
+    fn identity_rules() {
+        assert_eq!(
+            edge_label(Identity::Object(1), Identity::Object(1)),
+            Some(0)
+        );
+        assert_eq!(
+            edge_label(Identity::Object(1), Identity::Object(2)),
+            Some(1)
+        );
+        assert_eq!(
+            edge_label(Identity::Object(1), Identity::Background),
+            Some(1)
+        );
+        assert_eq!(edge_label(Identity::Unknown, Identity::Object(2)), None);
+    }
+}

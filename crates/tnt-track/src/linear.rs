@@ -1,0 +1,319 @@
+//! A learned linear edge cost: hand-made pair features ([`edge_features`]) scored by a logistic model
+//! that `tnt train --arch linear` fits on the tracker's own labelled graph edges
+//! ([`crate::edges`]). Cost = -(w . standardised x + b) = log((1-p)/p).
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::config::TrackerConfig;
+use crate::cost::EdgeScorer;
+use crate::graph::{gap_error, Graph};
+use crate::motion::line_fit_at;
+use crate::tracklet::Tracklet;
+
+/// Number of features per edge.
+pub const N_FEATURES: usize = 16;
+
+/// Names of the features, in order (for reports and model files).
+pub const FEATURE_NAMES: [&str; N_FEATURES] = [
+    "gap",
+    "err_x",
+    "err_y",
+    "err",
+    "log_h_ratio",
+    "log_w_ratio",
+    "log_len_first",
+    "log_len_second",
+    "score_first",
+    "score_second",
+    "dvel_x",
+    "dvel_y",
+    "jump_x",
+    "jump_y",
+    "height",
+    "overlap",
+];
+
+fn velocity(t: &Tracklet, head: bool, k: usize) -> (f64, f64) {
+    let n = t.len().min(k).min(64);
+    if n < 2 {
+        return (0.0, 0.0);
+    }
+    let bs = if head {
+        &t.boxes[..n]
+    } else {
+        &t.boxes[t.len() - n..]
+    };
+    let mut xs = [0.0f64; 64];
+    let mut ys = [0.0f64; 64];
+    for (i, b) in bs.iter().enumerate() {
+        xs[i] = b.x + b.w / 2.0;
+        ys[i] = b.y + b.h / 2.0;
+    }
+    (
+        line_fit_at(&xs[..n], 1.0) - line_fit_at(&xs[..n], 0.0),
+        line_fit_at(&ys[..n], 1.0) - line_fit_at(&ys[..n], 0.0),
+    )
+}
+
+/// Features of the pair (`a`, `b` in any order), all scale-free: gap / max_gap, the centre
+/// extrapolation errors across the gap (per axis and total, in box sides), |log| height and width
+/// ratios, log lengths, mean scores, velocity differences and the raw centre jump (box heights per
+/// frame / box sides), box height / image height, and whether the two overlap in time.
+pub fn edge_features(
+    a: &Tracklet,
+    b: &Tracklet,
+    cfg: &TrackerConfig,
+    image_h: f64,
+) -> [f64; N_FEATURES] {
+    let (first, second) = if a.end() <= b.end() { (a, b) } else { (b, a) };
+    let p = first.boxes[first.len() - 1];
+    let q = second.boxes[0];
+    let overlap = second.start <= first.end();
+    let (ex, ey, m) = if overlap {
+        let o = first.at(second.start).copied().unwrap_or(p);
+        let m = o.w.min(o.h).min(q.w).min(q.h).max(1e-9);
+        (
+            ((o.x + o.w / 2.0) - (q.x + q.w / 2.0)).abs(),
+            ((o.y + o.h / 2.0) - (q.y + q.h / 2.0)).abs(),
+            m,
+        )
+    } else {
+        gap_error(first, second, cfg.gate_fit_frames)
+    };
+    let gap = (second.start as f64 - first.end() as f64).max(0.0);
+    let v1 = velocity(first, false, cfg.gate_fit_frames);
+    let v2 = velocity(second, true, cfg.gate_fit_frames);
+    let mm = p.w.min(p.h).min(q.w).min(q.h).max(1e-9);
+    let mean = |t: &Tracklet| t.scores.iter().sum::<f64>() / t.len().max(1) as f64;
+    let (ex, ey) = (ex / m, ey / m);
+    [
+        gap / cfg.max_gap.max(1) as f64,
+        ex,
+        ey,
+        (ex * ex + ey * ey).sqrt(),
+        (p.h / q.h).ln().abs(),
+        (p.w / q.w).ln().abs(),
+        (first.len() as f64).ln(),
+        (second.len() as f64).ln(),
+        mean(first),
+        mean(second),
+        (v1.0 / p.h - v2.0 / q.h).abs(),
+        (v1.1 / p.h - v2.1 / q.h).abs(),
+        ((q.x + q.w / 2.0) - (p.x + p.w / 2.0)).abs() / mm,
+        ((q.y + q.h / 2.0) - (p.y + p.h / 2.0)).abs() / mm,
+        p.h / image_h.max(1.0),
+        f64::from(u8::from(overlap)),
+    ]
+}
+
+/// A logistic edge model over standardised [`edge_features`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LinearModel {
+    /// Feature means (standardisation).
+    pub mean: Vec<f64>,
+    /// Feature standard deviations (standardisation).
+    pub std: Vec<f64>,
+    /// Weights of the standardised features (positive: more likely the same object).
+    pub weights: Vec<f64>,
+    /// Intercept.
+    pub bias: f64,
+}
+
+impl LinearModel {
+    /// Logit of "same object" for one feature vector.
+    pub fn logit(&self, x: &[f64; N_FEATURES]) -> f64 {
+        let mut z = self.bias;
+        for k in 0..N_FEATURES {
+            z += self.weights[k] * (x[k] - self.mean[k]) / self.std[k];
+        }
+        z
+    }
+
+    /// Checks the vectors' lengths and values.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("mean", &self.mean),
+            ("std", &self.std),
+            ("weights", &self.weights),
+        ] {
+            if v.len() != N_FEATURES {
+                return Err(format!(
+                    "`{name}` has {} values, expected {N_FEATURES}",
+                    v.len()
+                ));
+            }
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(format!("`{name}` holds a non-finite value"));
+            }
+        }
+        if self.std.iter().any(|&s| s <= 0.0) || !self.bias.is_finite() {
+            return Err("`std` must be positive and `bias` finite".into());
+        }
+        Ok(())
+    }
+
+    /// Fits by Newton's method (IRLS) with L2 penalty `l2` on the weights; labels 0 = same object.
+    /// Samples are weighted so the two classes count equally. Deterministic.
+    pub fn fit(x: &[[f64; N_FEATURES]], labels: &[u8], l2: f64) -> Result<LinearModel, String> {
+        let n = x.len();
+        let pos = labels.iter().filter(|&&l| l == 0).count();
+        if n == 0 || pos == 0 || pos == n {
+            return Err(format!(
+                "need edges of both classes, got {pos} same-object of {n}"
+            ));
+        }
+        let mut mean = vec![0.0; N_FEATURES];
+        let mut std = vec![0.0; N_FEATURES];
+        for r in x {
+            for k in 0..N_FEATURES {
+                mean[k] += r[k] / n as f64;
+            }
+        }
+        for r in x {
+            for k in 0..N_FEATURES {
+                std[k] += (r[k] - mean[k]).powi(2) / n as f64;
+            }
+        }
+        for s in &mut std {
+            *s = s.sqrt().max(1e-6);
+        }
+        let d = N_FEATURES + 1;
+        let wpos = n as f64 / (2.0 * pos as f64);
+        let wneg = n as f64 / (2.0 * (n - pos) as f64);
+        let z: Vec<[f64; N_FEATURES + 1]> = x
+            .iter()
+            .map(|r| {
+                let mut v = [1.0; N_FEATURES + 1];
+                for k in 0..N_FEATURES {
+                    v[k + 1] = (r[k] - mean[k]) / std[k];
+                }
+                v
+            })
+            .collect();
+        let mut beta = vec![0.0f64; d];
+        for _ in 0..50 {
+            let mut g = vec![0.0f64; d];
+            let mut h = vec![vec![0.0f64; d]; d];
+            for (v, &l) in z.iter().zip(labels) {
+                let y = f64::from(u8::from(l == 0));
+                let sw = if l == 0 { wpos } else { wneg };
+                let e: f64 = v.iter().zip(&beta).map(|(a, b)| a * b).sum();
+                let p = 1.0 / (1.0 + (-e).exp());
+                let r = sw * (p - y);
+                let c = sw * p * (1.0 - p);
+                for i in 0..d {
+                    g[i] += r * v[i];
+                    for j in 0..d {
+                        h[i][j] += c * v[i] * v[j];
+                    }
+                }
+            }
+            for i in 1..d {
+                g[i] += l2 * beta[i];
+                h[i][i] += l2;
+            }
+            h[0][0] += 1e-9;
+            let step = solve(h, g).ok_or("singular Hessian while fitting the linear edge model")?;
+            let mut delta: f64 = 0.0;
+            for i in 0..d {
+                beta[i] -= step[i];
+                delta = delta.max(step[i].abs());
+            }
+            if delta < 1e-9 {
+                break;
+            }
+        }
+        Ok(LinearModel {
+            mean,
+            std,
+            weights: beta[1..].to_vec(),
+            bias: beta[0],
+        })
+    }
+}
+
+/// Solves `a x = b` by Gaussian elimination with partial pivoting (small dense systems).
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..n {
+            let f = a[r][c] / a[c][c];
+            if f != 0.0 {
+                for k in c..n {
+                    a[r][k] -= f * a[c][k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+/// Edge costs from a [`LinearModel`].
+pub struct LinearCost {
+    /// The model.
+    pub model: LinearModel,
+    /// Tracker settings (gap normaliser and fit length of the features).
+    pub cfg: TrackerConfig,
+}
+
+impl EdgeScorer for LinearCost {
+    fn costs(
+        &self,
+        tracklets: &[Tracklet],
+        graph: &Graph,
+        image: (f64, f64),
+    ) -> Result<Vec<f64>, String> {
+        Ok(graph
+            .edges
+            .par_iter()
+            .map(|&(i, j)| {
+                let x = edge_features(&tracklets[i], &tracklets[j], &self.cfg, image.1);
+                -self.model.logit(&x)
+            })
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_separates_a_separable_feature_and_rejects_one_class() {
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        for i in 0..200 {
+            let mut r = [0.0; N_FEATURES];
+            r[1] = (i % 10) as f64 * 0.1 + if i % 2 == 0 { 0.0 } else { 2.0 };
+            r[4] = (i % 7) as f64;
+            x.push(r);
+            y.push((i % 2) as u8);
+        }
+        let m = LinearModel::fit(&x, &y, 1e-3).unwrap();
+        m.validate().unwrap();
+        assert!(
+            m.weights[1] < 0.0,
+            "a larger error must mean less likely the same: {m:?}"
+        );
+        let acc = x
+            .iter()
+            .zip(&y)
+            .filter(|(r, &l)| (m.logit(r) > 0.0) == (l == 0))
+            .count();
+        assert_eq!(acc, 200);
+        assert!(LinearModel::fit(&x, &vec![0; 200], 1e-3).is_err());
+    }
+}
