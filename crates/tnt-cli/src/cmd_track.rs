@@ -41,7 +41,8 @@ pub struct TrackArgs {
     /// Detection file, relative to each sequence folder.
     #[arg(long, default_value = "det/det.txt")]
     pub det: PathBuf,
-    /// TrackletNet model file (safetensors) for the `trackletnet` cost.
+    /// Edge model file: a TrackletNet `.safetensors` (implies `cost = "trackletnet"`) or a linear
+    /// edge model `.toml` from `tnt train --arch linear` (implies `cost = "linear"`).
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// TOML settings file (a [tracker] table).
