@@ -82,32 +82,54 @@ pub struct TrainArgs {
     pub link_prior: f64,
 }
 
-/// Labelled tracker edges of every sequence's `frames`, `rounds` generation rounds each.
-fn edge_pool(a: &TrainArgs, frames: FrameSel, rounds: usize, seed: u64) -> Result<EdgePool> {
+/// One sequence's inputs, read once and shared by every pair source.
+struct SeqData {
+    len: u32,
+    image: (f64, f64),
+    gt: Vec<tnt_mot::GtRecord>,
+    dets: Vec<tnt_mot::Detection>,
+}
+
+/// Reads every sequence's ground truth and detections (`--det`).
+fn load(a: &TrainArgs) -> Result<Vec<SeqData>> {
     use rayon::prelude::*;
     let seqs = tnt_mot::discover(&a.data, None)?;
-    let cfg = tnt_track::TrackerConfig::default();
-    let aug = EdgeAugment {
-        rounds,
-        ..Default::default()
-    };
-    let per_seq: Vec<Result<Vec<EdgeRound>>> = seqs
-        .par_iter()
-        .enumerate()
-        .map(|(k, s)| {
+    seqs.par_iter()
+        .map(|s| {
             let len = s.info.seq_length;
             let (gt, _) = tnt_mot::records::load_gt(&s.gt_path(), None, Some(len))?;
-            let det_path = s.dir.join(&a.det);
-            let dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
-            let range = frames.resolve(len)?;
+            let dets = tnt_mot::records::load_detections(&s.dir.join(&a.det), Some(len))?;
             let image = s
                 .info
                 .image_size()
                 .map(|(w, h)| (w as f64, h as f64))
                 .unwrap_or((1920.0, 1080.0));
+            Ok(SeqData {
+                len,
+                image,
+                gt,
+                dets,
+            })
+        })
+        .collect()
+}
+
+/// Labelled tracker edges of every sequence's `frames`, `rounds` generation rounds each.
+fn edge_pool(data: &[SeqData], frames: FrameSel, rounds: usize, seed: u64) -> Result<EdgePool> {
+    use rayon::prelude::*;
+    let cfg = tnt_track::TrackerConfig::default();
+    let aug = EdgeAugment {
+        rounds,
+        ..Default::default()
+    };
+    let per_seq: Vec<Result<Vec<EdgeRound>>> = data
+        .par_iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let range = frames.resolve(s.len)?;
             let mut rng = Rng::new(seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
             Ok((0..aug.rounds.max(1))
-                .map(|r| edge_round(&dets, &gt, range, image, &cfg, &aug, &mut rng, r))
+                .map(|r| edge_round(&s.dets, &s.gt, range, s.image, &cfg, &aug, &mut rng, r))
                 .collect())
         })
         .collect();
@@ -118,18 +140,12 @@ fn edge_pool(a: &TrainArgs, frames: FrameSel, rounds: usize, seed: u64) -> Resul
     Ok(EdgePool::new(all))
 }
 
-fn sequences(a: &TrainArgs, frames: FrameSel) -> Result<Vec<TrainSeq>> {
-    let seqs = tnt_mot::discover(&a.data, None)?;
+/// Ground-truth trajectories of every sequence's `frames`, for gt-cut pairs.
+fn sequences(a: &TrainArgs, data: &[SeqData], frames: FrameSel) -> Result<Vec<TrainSeq>> {
     let mut out = Vec::new();
-    for (k, s) in seqs.iter().enumerate() {
-        let (gt, _) = tnt_mot::records::load_gt(&s.gt_path(), None, Some(s.info.seq_length))?;
-        let (first, last) = frames.resolve(s.info.seq_length)?;
-        let image = s
-            .info
-            .image_size()
-            .map(|(w, h)| (w as f64, h as f64))
-            .unwrap_or((1920.0, 1080.0));
-        out.push(train_seq(k, &gt, first, last, image));
+    for (k, s) in data.iter().enumerate() {
+        let (first, last) = frames.resolve(s.len)?;
+        out.push(train_seq(k, &s.gt, first, last, s.image));
     }
     if out.iter().all(|s| s.tracks.is_empty()) {
         bail!(
@@ -157,10 +173,10 @@ fn edge_matrix(
 }
 
 /// `tnt train --arch linear`: fits the logistic edge model on the tracker's own first-half edges.
-fn run_linear(a: &TrainArgs) -> Result<()> {
+fn run_linear(a: &TrainArgs, data: &[SeqData]) -> Result<()> {
     let t0 = Instant::now();
     let cfg = tnt_track::TrackerConfig::default();
-    let pool = edge_pool(a, a.frames, a.edge_rounds, a.seed)?;
+    let pool = edge_pool(data, a.frames, a.edge_rounds, a.seed)?;
     let (x, y) = edge_matrix(&pool, &cfg);
     let (s, d) = pool.counts();
     eprintln!(
@@ -189,7 +205,7 @@ fn run_linear(a: &TrainArgs) -> Result<()> {
         );
     };
     report("train edges", &x, &y);
-    let val = edge_pool(a, a.val_frames, 1, a.seed)?;
+    let val = edge_pool(data, a.val_frames, 1, a.seed)?;
     let (vx, vy) = edge_matrix(&val, &cfg);
     report(&format!("val edges ({})", a.val_frames), &vx, &vy);
     for (k, name) in FEATURE_NAMES.iter().enumerate() {
@@ -211,11 +227,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let net = match a.arch.as_str() {
         "fast" => TrackletNetConfig::fast(0),
         "paper" => TrackletNetConfig::paper(0),
-        "linear" => return run_linear(&a),
+        "linear" => return run_linear(&a, &load(&a)?),
         other => bail!("--arch {other}: expected fast, paper or linear"),
     };
-    let train = sequences(&a, a.frames)?;
-    let val = sequences(&a, a.val_frames)?;
+    let data = load(&a)?;
+    let train = sequences(&a, &data, a.frames)?;
+    let val = sequences(&a, &data, a.val_frames)?;
     let scfg = SamplerConfig {
         window: net.window,
         hard_negatives: a.hard_negatives,
@@ -223,10 +240,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
     };
     let mut sampler = PairSampler::new(train, scfg.clone(), a.seed);
     // Validation on the tracker's own second-half edges (unaugmented): the pairs that matter.
-    let val_edges = edge_pool(&a, a.val_frames, 1, a.seed)?;
+    let val_edges = edge_pool(&data, a.val_frames, 1, a.seed)?;
     let val_edge_batch = to_pair_batch(val_edges.all(4, net.window), true);
     if a.edges > 0.0 {
-        let pool = edge_pool(&a, a.frames, a.edge_rounds, a.seed)?;
+        let pool = edge_pool(&data, a.frames, a.edge_rounds, a.seed)?;
         let (s, d) = pool.counts();
         eprintln!(
             "tracker edges from {}: {s} same-object, {d} two-object ({} rounds); {:.0}% of windows",

@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 use tnt_nn::{PairBatch, Scorer};
 use tnt_track::cost::EdgeScorer;
-use tnt_track::graph::Graph;
+use tnt_track::graph::{window_order, Graph};
 use tnt_track::tracklet::Tracklet;
 use tnt_track::window::{track_features, Placement, TrackFeatures, WindowBatch};
 
@@ -63,12 +63,8 @@ impl EdgeScorer for TrackletNetCost {
         let mut costs = Vec::with_capacity(graph.edges.len());
         for chunk in graph.edges.chunks(self.chunk.max(1)) {
             let mut w = WindowBatch::new(4 + d, cfg.window);
-            for &(i, j) in chunk {
-                let (a, b) = if (tracklets[i].end(), i) <= (tracklets[j].end(), j) {
-                    (i, j)
-                } else {
-                    (j, i)
-                };
+            for &e in chunk {
+                let (a, b) = window_order(tracklets, e);
                 w.push(&feats[a], &feats[b], Placement::Inference, None);
             }
             let scores = self

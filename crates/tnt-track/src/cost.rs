@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use crate::config::TrackerConfig;
-use crate::graph::{gap_error, Graph};
+use crate::graph::{boundary_error, Graph};
 use crate::tracklet::Tracklet;
 
 /// Scores every edge of a graph: cost = log((1-p)/p), negative for likely-same pairs.
@@ -31,24 +31,7 @@ impl MotionCost {
     pub fn pair(&self, a: &Tracklet, b: &Tracklet) -> f64 {
         let c = &self.cfg;
         let (first, second) = if a.end() <= b.end() { (a, b) } else { (b, a) };
-        let (ex, ey, m, gap) = if second.start > first.end() {
-            let (ex, ey, m) = gap_error(first, second, c.gate_fit_frames);
-            (ex, ey, m, (second.start - first.end()) as f64)
-        } else {
-            // Small overlap: compare boxes in the first overlapping frame.
-            let f = second.start;
-            let (p, q) = (
-                first.at(f).copied().unwrap_or(first.boxes[first.len() - 1]),
-                second.boxes[0],
-            );
-            let m = p.w.min(p.h).min(q.w).min(q.h).max(1e-9);
-            (
-                ((p.x + p.w / 2.0) - (q.x + q.w / 2.0)).abs(),
-                ((p.y + p.h / 2.0) - (q.y + q.h / 2.0)).abs(),
-                m,
-                0.0,
-            )
-        };
+        let (ex, ey, m, gap) = boundary_error(first, second, c.gate_fit_frames);
         let e = (ex * ex + ey * ey).sqrt() / m;
         let h1 = first.boxes[first.len() - 1].h;
         let h2 = second.boxes[0].h;
@@ -60,6 +43,19 @@ impl MotionCost {
     }
 }
 
+/// Every edge's cost from a function of its two tracklets, in parallel.
+pub fn pairwise(
+    tracklets: &[Tracklet],
+    graph: &Graph,
+    cost: impl Fn(&Tracklet, &Tracklet) -> f64 + Sync,
+) -> Vec<f64> {
+    graph
+        .edges
+        .par_iter()
+        .map(|&(i, j)| cost(&tracklets[i], &tracklets[j]))
+        .collect()
+}
+
 impl EdgeScorer for MotionCost {
     fn costs(
         &self,
@@ -67,10 +63,6 @@ impl EdgeScorer for MotionCost {
         graph: &Graph,
         _image: (f64, f64),
     ) -> Result<Vec<f64>, String> {
-        Ok(graph
-            .edges
-            .par_iter()
-            .map(|&(i, j)| self.pair(&tracklets[i], &tracklets[j]))
-            .collect())
+        Ok(pairwise(tracklets, graph, |a, b| self.pair(a, b)))
     }
 }

@@ -6,11 +6,11 @@ use tnt_mot::records::PEDESTRIAN;
 use tnt_mot::{BBox, Detection, GtRecord};
 
 use crate::config::{Matcher, TrackerConfig};
-use crate::detections::prepare;
-use crate::graph::build;
+use crate::graph::{build, window_order};
 use crate::motion::ConstantVelocity;
+use crate::pipeline::{local_detections, tracklet_stage};
 use crate::rng::Rng;
-use crate::tracklet::{associate, generate, NoAppearance, Tracklet};
+use crate::tracklet::{associate, NoAppearance, Tracklet};
 use crate::window::{track_features, Placement, TrackFeatures, WindowBatch};
 
 /// What ground truth says a tracklet is.
@@ -75,23 +75,17 @@ pub fn identities(tracklets: &[Tracklet], gt: &[GtRecord]) -> Vec<Identity> {
     }
     tracklets
         .iter()
-        .zip(&hits)
-        .map(|(t, h)| {
+        .zip(hits)
+        .map(|(t, mut h)| {
             if h.is_empty() {
                 return Identity::Background;
             }
-            let mut ids: Vec<(i64, bool)> = h.clone();
-            ids.sort_unstable();
-            let (mut best, mut run, mut best_n) = (ids[0], 0usize, 0usize);
-            for k in 0..ids.len() {
-                run = if k > 0 && ids[k] == ids[k - 1] {
-                    run + 1
-                } else {
-                    1
-                };
-                if run > best_n {
-                    best_n = run;
-                    best = ids[k];
+            // The most frequent (id, considered) match; the smallest on a tie.
+            h.sort_unstable();
+            let (mut best, mut best_n) = (h[0], 0usize);
+            for run in h.chunk_by(|x, y| x == y) {
+                if run.len() > best_n {
+                    (best, best_n) = (run[0], run.len());
                 }
             }
             if best.1 && 2 * best_n >= t.len() {
@@ -140,48 +134,43 @@ pub fn edge_round(
     round: usize,
 ) -> EdgeRound {
     let len = last + 1 - first;
-    let shift = first - 1;
     let drop = if round == 0 {
         0.0
     } else {
         rng.range(0.0, aug.max_drop)
     };
     let jitter = if round == 0 { 0.0 } else { aug.jitter };
-    let mut local = Vec::with_capacity(dets.len());
-    for d in dets.iter().filter(|d| d.frame >= first && d.frame <= last) {
+    let mut local = local_detections(dets, first, last);
+    local.retain_mut(|d| {
         if drop > 0.0 && rng.chance(drop) {
-            continue;
+            return false;
         }
-        let mut b = d.bbox;
         if jitter > 0.0 {
-            let (w, h) = (b.w, b.h);
-            b = BBox::new(
-                b.x + rng.normal() * jitter * w,
-                b.y + rng.normal() * jitter * h,
-                (w * (1.0 + rng.normal() * jitter)).max(1.0),
-                (h * (1.0 + rng.normal() * jitter)).max(1.0),
+            let b = d.bbox;
+            d.bbox = BBox::new(
+                b.x + rng.normal() * jitter * b.w,
+                b.y + rng.normal() * jitter * b.h,
+                (b.w * (1.0 + rng.normal() * jitter)).max(1.0),
+                (b.h * (1.0 + rng.normal() * jitter)).max(1.0),
             );
         }
-        local.push(Detection {
-            frame: d.frame - shift,
-            bbox: b,
-            ..*d
-        });
-    }
+        true
+    });
     let local_gt: Vec<GtRecord> = gt
         .iter()
         .filter(|r| r.frame >= first && r.frame <= last)
         .map(|r| GtRecord {
-            frame: r.frame - shift,
+            frame: r.frame - (first - 1),
             ..*r
         })
         .collect();
-    let (kept, off) = prepare(&local, len, cfg.det_thresh, cfg.merge_iou, Some(image));
     let motion = ConstantVelocity {
         frames: cfg.linear_pred_frames,
     };
-    let tracklets = generate(&kept, &off, len, &motion, &NoAppearance, cfg);
-    let ids = identities(&tracklets, &local_gt);
+    let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, &NoAppearance);
+    let ids = identities(&stage.tracklets, &local_gt);
+    // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).
+    let tracklets = stage.path.working(&stage.tracklets).into_owned();
     let graph = build(&tracklets, cfg);
     let none = |_: usize, _: &mut [f32]| {};
     let features = tracklets
@@ -191,12 +180,8 @@ pub fn edge_round(
     let edges = graph
         .edges
         .iter()
-        .filter_map(|&(i, j)| {
-            let (a, b) = if (tracklets[i].end(), i) <= (tracklets[j].end(), j) {
-                (i, j)
-            } else {
-                (j, i)
-            };
+        .filter_map(|&e| {
+            let (a, b) = window_order(&tracklets, e);
             edge_label(ids[a], ids[b]).map(|l| (a, b, l))
         })
         .collect();

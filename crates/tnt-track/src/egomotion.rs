@@ -175,6 +175,16 @@ impl CameraPath {
         BBox::new((b.x - bx) / a, (b.y - by) / a, b.w / a, b.h / a)
     }
 
+    /// The tracklets the graph, costs and clustering work on: `tracklets` itself for a static camera,
+    /// else their stabilised copy.
+    pub fn working<'a>(&self, tracklets: &'a [Tracklet]) -> std::borrow::Cow<'a, [Tracklet]> {
+        if self.is_identity() {
+            std::borrow::Cow::Borrowed(tracklets)
+        } else {
+            std::borrow::Cow::Owned(self.stabilise(tracklets))
+        }
+    }
+
     /// Tracklets with every box in the stabilised frame.
     pub fn stabilise(&self, tracklets: &[Tracklet]) -> Vec<Tracklet> {
         tracklets
@@ -203,13 +213,15 @@ pub struct Compensated<'a> {
 
 impl MotionModel for Compensated<'_> {
     fn predict(&self, history: &[BBox], frame: u32) -> BBox {
-        let first = frame + 1 - history.len() as u32;
-        let mut h: Vec<BBox> = Vec::with_capacity(history.len().min(64));
-        let skip = history.len().saturating_sub(64);
-        for (k, b) in history.iter().enumerate().skip(skip) {
-            h.push(self.path.to_stable(first + k as u32, b));
+        // The last (at most 64) boxes, stabilised into a stack buffer: no allocation per prediction.
+        let n = history.len().min(64);
+        let recent = &history[history.len() - n..];
+        let first = frame + 1 - n as u32;
+        let mut h = [BBox::default(); 64];
+        for (k, b) in recent.iter().enumerate() {
+            h[k] = self.path.to_stable(first + k as u32, b);
         }
-        let p = self.inner.predict(&h, frame);
+        let p = self.inner.predict(&h[..n], frame);
         self.path.to_image(frame + 1, &p)
     }
 }

@@ -131,6 +131,34 @@ pub fn gap_error(first: &Tracklet, second: &Tracklet, fit: usize) -> (f64, f64, 
     (ex, ey, m)
 }
 
+/// An edge's two tracklets in window order: the one ending first (the lower index on a tie). This is
+/// the order every edge scorer and every training window uses.
+pub fn window_order(tracklets: &[Tracklet], (i, j): (usize, usize)) -> (usize, usize) {
+    if (tracklets[i].end(), i) <= (tracklets[j].end(), j) {
+        (i, j)
+    } else {
+        (j, i)
+    }
+}
+
+/// Centre error at the boundary of `first` and `second` (`first` ends no later): across a gap, the
+/// extrapolation error of [`gap_error`]; when they overlap, the distance between their boxes in the
+/// first shared frame. Returns `(ex, ey, m, gap)`, m the smallest box side, gap 0 when overlapping.
+pub fn boundary_error(first: &Tracklet, second: &Tracklet, fit: usize) -> (f64, f64, f64, f64) {
+    if second.start > first.end() {
+        let (ex, ey, m) = gap_error(first, second, fit);
+        return (ex, ey, m, (second.start - first.end()) as f64);
+    }
+    let p = first
+        .at(second.start)
+        .copied()
+        .unwrap_or(first.boxes[first.len() - 1]);
+    let q = second.boxes[0];
+    let m = p.w.min(p.h).min(q.w).min(q.h).max(1e-9);
+    let (cp, cq) = (centre(&p), centre(&q));
+    ((cp.0 - cq.0).abs(), (cp.1 - cq.1).abs(), m, 0.0)
+}
+
 /// Builds the graph of `tracklets` (sorted by start frame) with a sweep: each tracklet is compared only
 /// with those starting before its end plus the maximum gap.
 pub fn build(tracklets: &[Tracklet], cfg: &TrackerConfig) -> Graph {

@@ -2,12 +2,11 @@
 //! that `tnt train --arch linear` fits on the tracker's own labelled graph edges
 //! ([`crate::edges`]). Cost = -(w . standardised x + b) = log((1-p)/p).
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::TrackerConfig;
-use crate::cost::EdgeScorer;
-use crate::graph::{gap_error, Graph};
+use crate::cost::{pairwise, EdgeScorer};
+use crate::graph::{boundary_error, Graph};
 use crate::motion::line_fit_at;
 use crate::tracklet::Tracklet;
 
@@ -70,18 +69,7 @@ pub fn edge_features(
     let p = first.boxes[first.len() - 1];
     let q = second.boxes[0];
     let overlap = second.start <= first.end();
-    let (ex, ey, m) = if overlap {
-        let o = first.at(second.start).copied().unwrap_or(p);
-        let m = o.w.min(o.h).min(q.w).min(q.h).max(1e-9);
-        (
-            ((o.x + o.w / 2.0) - (q.x + q.w / 2.0)).abs(),
-            ((o.y + o.h / 2.0) - (q.y + q.h / 2.0)).abs(),
-            m,
-        )
-    } else {
-        gap_error(first, second, cfg.gate_fit_frames)
-    };
-    let gap = (second.start as f64 - first.end() as f64).max(0.0);
+    let (ex, ey, m, gap) = boundary_error(first, second, cfg.gate_fit_frames);
     let v1 = velocity(first, false, cfg.gate_fit_frames);
     let v2 = velocity(second, true, cfg.gate_fit_frames);
     let mm = p.w.min(p.h).min(q.w).min(q.h).max(1e-9);
@@ -276,14 +264,9 @@ impl EdgeScorer for LinearCost {
         graph: &Graph,
         image: (f64, f64),
     ) -> Result<Vec<f64>, String> {
-        Ok(graph
-            .edges
-            .par_iter()
-            .map(|&(i, j)| {
-                let x = edge_features(&tracklets[i], &tracklets[j], &self.cfg, image.1);
-                -self.model.logit(&x)
-            })
-            .collect())
+        Ok(pairwise(tracklets, graph, |a, b| {
+            -self.model.logit(&edge_features(a, b, &self.cfg, image.1))
+        }))
     }
 }
 

@@ -63,6 +63,60 @@ pub struct TrackOutput {
     pub stats: RunStats,
 }
 
+/// Detections of frames `first..=last`, renumbered so that `first` becomes frame 1.
+pub fn local_detections(dets: &[Detection], first: u32, last: u32) -> Vec<Detection> {
+    dets.iter()
+        .filter(|d| d.frame >= first && d.frame <= last)
+        .map(|d| Detection {
+            frame: d.frame - (first - 1),
+            ..*d
+        })
+        .collect()
+}
+
+/// What the tracklet stage produces.
+pub struct TrackletStage {
+    /// Detections kept after filtering.
+    pub detections: usize,
+    /// Tracklets, in image coordinates.
+    pub tracklets: Vec<Tracklet>,
+    /// The camera path (the identity unless `ego_motion` found the camera moving).
+    pub path: CameraPath,
+}
+
+/// The tracklet stage on renumbered detections of frames `1..=len`: filtering, frame-to-frame
+/// linking and, with `cfg.ego_motion`, camera motion estimated from a first pass followed by a
+/// second pass that predicts in the stabilised frame (and a re-estimate from its better tracklets).
+pub fn tracklet_stage(
+    local: &[Detection],
+    len: u32,
+    image: Option<(f64, f64)>,
+    cfg: &TrackerConfig,
+    motion: &dyn MotionModel,
+    appearance: &dyn AppearanceSim,
+) -> TrackletStage {
+    let (dets, off) = prepare(local, len, cfg.det_thresh, cfg.merge_iou, image);
+    let mut tracklets = generate(&dets, &off, len, motion, appearance, cfg);
+    let mut path = CameraPath::identity(len);
+    if cfg.ego_motion {
+        let ego = EgoOptions::from_config(cfg);
+        let first = CameraPath::estimate(&tracklets, len, &ego);
+        if !first.is_identity() {
+            let comp = Compensated {
+                inner: motion,
+                path: &first,
+            };
+            tracklets = generate(&dets, &off, len, &comp, appearance, cfg);
+            path = CameraPath::estimate(&tracklets, len, &ego);
+        }
+    }
+    TrackletStage {
+        detections: dets.len(),
+        tracklets,
+        path,
+    }
+}
+
 /// Tracks frames `first..=last` of a sequence as if it began at `first`.
 pub fn track(
     seq: &Sequence,
@@ -73,46 +127,19 @@ pub fn track(
 ) -> Result<TrackOutput, String> {
     let len = seq.last + 1 - seq.first;
     let shift = seq.first - 1;
-    let local: Vec<Detection> = seq
-        .detections
-        .iter()
-        .filter(|d| d.frame >= seq.first && d.frame <= seq.last)
-        .map(|d| Detection {
-            frame: d.frame - shift,
-            ..*d
-        })
-        .collect();
+    let local = local_detections(seq.detections, seq.first, seq.last);
     let mut stats = RunStats {
         frames: len,
         ..Default::default()
     };
     let t0 = Instant::now();
-    let (dets, off) = prepare(&local, len, cfg.det_thresh, cfg.merge_iou, seq.image);
-    stats.detections = dets.len();
-    let mut tracklets = generate(&dets, &off, len, motion, appearance, cfg);
-    let mut path = CameraPath::identity(len);
-    if cfg.ego_motion {
-        let ego = EgoOptions::from_config(cfg);
-        let first = CameraPath::estimate(&tracklets, len, &ego);
-        if !first.is_identity() {
-            // Regenerate with prediction in the stabilised frame, then re-estimate from the better tracklets.
-            let comp = Compensated {
-                inner: motion,
-                path: &first,
-            };
-            tracklets = generate(&dets, &off, len, &comp, appearance, cfg);
-            path = CameraPath::estimate(&tracklets, len, &ego);
-        }
-    }
-    stats.tracklets = tracklets.len();
-    stats.camera_moves = !path.is_identity();
-    let stable;
-    let work: &[Tracklet] = if path.is_identity() {
-        &tracklets
-    } else {
-        stable = path.stabilise(&tracklets);
-        &stable
-    };
+    let stage = tracklet_stage(&local, len, seq.image, cfg, motion, appearance);
+    stats.detections = stage.detections;
+    stats.tracklets = stage.tracklets.len();
+    stats.camera_moves = !stage.path.is_identity();
+    let (tracklets, path) = (stage.tracklets, stage.path);
+    let work = path.working(&tracklets);
+    let work: &[Tracklet] = &work;
     let t1 = Instant::now();
     let graph = build(work, cfg);
     stats.edges = graph.edges.len();
