@@ -2,21 +2,21 @@
 
 mod common;
 
-use common::{fixture_tracker, shared, tnt};
+use common::{fixture_tracker, json_output, shared, tnt, tracker_dir};
 use serde_json::Value;
 
 fn json_of(args: &[&str]) -> Value {
-    let out = tnt()
-        .args(args)
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    json_output(tnt().args(args).args(["--format", "json"]))
+}
+
+/// `tnt eval --gt <gt> --tracker <tracker>`, to which a test adds options.
+fn eval(gt: &std::path::Path, tracker: &std::path::Path) -> assert_cmd::Command {
+    let mut c = tnt();
+    c.args(["eval", "--gt"])
+        .arg(gt)
+        .arg("--tracker")
+        .arg(tracker);
+    c
 }
 
 /// Keeps the lines of frames a..=b, renumbered so that a becomes 1.
@@ -35,13 +35,14 @@ fn renumber(text: &[u8], a: u32, b: u32) -> String {
 fn json_shape_and_both_numberings_of_second_half() {
     let seq = shared().join("MOT15/train/PETS09-S2L1");
     let dir = tempfile::tempdir().unwrap();
-    let orig = dir.path().join("orig");
-    let renum = dir.path().join("renum");
-    std::fs::create_dir_all(&orig).unwrap();
-    std::fs::create_dir_all(&renum).unwrap();
     let text = fixture_tracker("sort", "PETS09-S2L1");
-    std::fs::write(orig.join("PETS09-S2L1.txt"), &text).unwrap();
-    std::fs::write(renum.join("PETS09-S2L1.txt"), renumber(&text, 398, 795)).unwrap();
+    let orig = tracker_dir(dir.path(), "orig", "PETS09-S2L1", &text);
+    let renum = tracker_dir(
+        dir.path(),
+        "renum",
+        "PETS09-S2L1",
+        renumber(&text, 398, 795),
+    );
 
     let s = seq.to_str().unwrap();
     let a = json_of(&[
@@ -77,20 +78,13 @@ fn json_shape_and_both_numberings_of_second_half() {
 fn table_csv_and_atomic_out_file() {
     let seq = shared().join("MOT15/train/PETS09-S2L1");
     let dir = tempfile::tempdir().unwrap();
-    let t = dir.path().join("iou");
-    std::fs::create_dir_all(&t).unwrap();
-    std::fs::write(
-        t.join("PETS09-S2L1.txt"),
+    let t = tracker_dir(
+        dir.path(),
+        "iou",
+        "PETS09-S2L1",
         fixture_tracker("iou", "PETS09-S2L1"),
-    )
-    .unwrap();
-    let out = tnt()
-        .args(["eval", "--gt"])
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&t)
-        .output()
-        .unwrap();
+    );
+    let out = eval(&seq, &t).output().unwrap();
     let table = String::from_utf8(out.stdout).unwrap();
     assert!(table.contains("HOTA: iou-pedestrian"), "{table}");
     assert!(table.contains("COMBINED"));
@@ -119,20 +113,13 @@ fn table_csv_and_atomic_out_file() {
 fn bad_input_is_a_clear_error_not_a_panic() {
     let seq = shared().join("MOT15/train/PETS09-S2L1");
     let dir = tempfile::tempdir().unwrap();
-    let t = dir.path().join("bad");
-    std::fs::create_dir_all(&t).unwrap();
-    std::fs::write(
-        t.join("PETS09-S2L1.txt"),
+    let t = tracker_dir(
+        dir.path(),
+        "bad",
+        "PETS09-S2L1",
         "1,1,10,10,5,5,1,-1,-1,-1\n2,1,10,10,five,5,1,-1,-1,-1\n",
-    )
-    .unwrap();
-    let out = tnt()
-        .args(["eval", "--gt"])
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&t)
-        .output()
-        .unwrap();
+    );
+    let out = eval(&seq, &t).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -142,24 +129,12 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     assert!(!err.contains("panicked"));
 
     std::fs::write(t.join("PETS09-S2L1.txt"), "900,1,10,10,5,5,1,-1,-1,-1\n").unwrap();
-    let out = tnt()
-        .args(["eval", "--gt"])
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&t)
-        .output()
-        .unwrap();
+    let out = eval(&seq, &t).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("frame 900 is outside 1..=795"));
 
     let empty = dir.path().join("empty");
     std::fs::create_dir_all(&empty).unwrap();
-    let out = tnt()
-        .args(["eval", "--gt"])
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&empty)
-        .output()
-        .unwrap();
+    let out = eval(&seq, &empty).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("no result for sequence PETS09-S2L1"));
 
     let out = tnt()
@@ -175,9 +150,7 @@ fn bad_input_is_a_clear_error_not_a_panic() {
 fn empty_tracker_file_scores_zero() {
     let seq = shared().join("MOT15/train/PETS09-S2L1");
     let dir = tempfile::tempdir().unwrap();
-    let t = dir.path().join("none");
-    std::fs::create_dir_all(&t).unwrap();
-    std::fs::write(t.join("PETS09-S2L1.txt"), "").unwrap();
+    let t = tracker_dir(dir.path(), "none", "PETS09-S2L1", "");
     let v = json_of(&[
         "eval",
         "--gt",

@@ -4,23 +4,17 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{shared, tnt};
+use common::{json_output, shared, tnt};
 use serde_json::Value;
 
 fn eval_json(gt: &Path, trk: &Path, frames: &str) -> Value {
-    let out = tnt()
-        .args(["eval", "--format", "json", "--frames", frames, "--gt"])
-        .arg(gt)
-        .arg("--tracker")
-        .arg(trk)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    json_output(
+        tnt()
+            .args(["eval", "--format", "json", "--frames", frames, "--gt"])
+            .arg(gt)
+            .arg("--tracker")
+            .arg(trk),
+    )
 }
 
 #[test]
@@ -77,6 +71,13 @@ fn real_sequences_stay_above_a_floor_and_runs_are_deterministic() {
     );
 }
 
+/// `tnt track <seq> --out <out>`, to which a test adds options.
+fn track(seq: &Path, out: &Path) -> assert_cmd::Command {
+    let mut c = tnt();
+    c.arg("track").arg(seq).arg("--out").arg(out);
+    c
+}
+
 fn write_seq(dir: &Path, len: u32, det: &str) -> PathBuf {
     let s = dir.join("SEQ");
     std::fs::create_dir_all(s.join("det")).unwrap();
@@ -95,22 +96,12 @@ fn edge_cases_end_cleanly() {
     // Empty detection file.
     let s = write_seq(&dir.path().join("empty"), 10, "");
     let out = dir.path().join("o1");
-    tnt()
-        .arg("track")
-        .arg(&s)
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success();
+    track(&s, &out).assert().success();
     assert_eq!(std::fs::read_to_string(out.join("SEQ.txt")).unwrap(), "");
     // One-frame sequence.
     let s = write_seq(&dir.path().join("one"), 1, "1,-1,10,10,20,40,0.9\n");
     let out = dir.path().join("o2");
-    tnt()
-        .arg("track")
-        .arg(&s)
-        .arg("--out")
-        .arg(&out)
+    track(&s, &out)
         .args(["--set", "min_len=1"])
         .assert()
         .success();
@@ -128,13 +119,7 @@ fn edge_cases_end_cleanly() {
     }
     let s = write_seq(&dir.path().join("gap"), 40, &det);
     let out = dir.path().join("o3");
-    tnt()
-        .arg("track")
-        .arg(&s)
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success();
+    track(&s, &out).assert().success();
     let text = std::fs::read_to_string(out.join("SEQ.txt")).unwrap();
     let ids: std::collections::BTreeSet<&str> =
         text.lines().map(|l| l.split(',').nth(1).unwrap()).collect();
@@ -160,11 +145,7 @@ fn edge_cases_end_cleanly() {
     let s = write_seq(&dir.path().join("long"), 100_001, &det);
     let out = dir.path().join("o6");
     let t = std::time::Instant::now();
-    tnt()
-        .arg("track")
-        .arg(&s)
-        .arg("--out")
-        .arg(&out)
+    track(&s, &out)
         .args(["--set", "min_len=1"])
         .assert()
         .success();

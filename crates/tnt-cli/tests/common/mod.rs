@@ -32,3 +32,27 @@ pub fn fixture_tracker(name: &str, seq: &str) -> Vec<u8> {
         .join(format!("{seq}.txt.gz"));
     tnt_mot::records::read_file(&f).unwrap()
 }
+
+/// Runs a `tnt` command that prints JSON, asserting success (stderr shown on failure).
+pub fn json_output(cmd: &mut Command) -> serde_json::Value {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Writes `text` as `<dir>/<name>/<seq>.txt`, a one-sequence tracker folder; returns the folder.
+pub fn tracker_dir(
+    dir: &std::path::Path,
+    name: &str,
+    seq: &str,
+    text: impl AsRef<[u8]>,
+) -> PathBuf {
+    let t = dir.join(name);
+    std::fs::create_dir_all(&t).unwrap();
+    std::fs::write(t.join(format!("{seq}.txt")), text).unwrap();
+    t
+}
