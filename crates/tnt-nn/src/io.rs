@@ -128,6 +128,15 @@ impl TrackletNet {
     }
 }
 
+/// The error for a tensor whose shape does not fit the network.
+fn shape_mismatch(name: &str, expected: &[usize], found: &[usize]) -> NnError {
+    NnError::ShapeMismatch {
+        tensor: name.to_string(),
+        expected: expected.to_vec(),
+        found: found.to_vec(),
+    }
+}
+
 struct MapSource<'a> {
     map: &'a HashMap<String, (Vec<usize>, Vec<f32>)>,
     used: HashSet<String>,
@@ -146,11 +155,7 @@ impl TensorSource for MapSource<'_> {
             .get(name)
             .ok_or_else(|| NnError::MissingTensor(name.to_string()))?;
         if s.as_slice() != shape || v.len() != shape.iter().product::<usize>() {
-            return Err(NnError::ShapeMismatch {
-                tensor: name.to_string(),
-                expected: shape.to_vec(),
-                found: s.clone(),
-            });
+            return Err(shape_mismatch(name, shape, s));
         }
         self.used.insert(name.to_string());
         Ok(v.clone())
@@ -213,11 +218,7 @@ impl TensorSource for FileSource<'_, '_> {
             });
         }
         if view.shape() != shape {
-            return Err(NnError::ShapeMismatch {
-                tensor: name.to_string(),
-                expected: shape.to_vec(),
-                found: view.shape().to_vec(),
-            });
+            return Err(shape_mismatch(name, shape, view.shape()));
         }
         self.used.insert(name.to_string());
         Ok(view

@@ -45,7 +45,7 @@ pub use io::{load, read_config, CONFIG_KEY, FORMAT, FORMAT_KEY};
 pub use model::{Branch, Dense, TimeConv, TrackletNet};
 pub use rng::Rng;
 pub use scorer::{Scorer, Scores, DEFAULT_BATCH_SIZE, MAX_ROWS_PER_PASS};
-pub use train::{roc_auc, TrainConfig, Trainer};
+pub use train::{cross_entropy, roc_auc, TrainConfig, Trainer};
 
 /// Re-export of the burn version this crate is built on.
 pub use burn;

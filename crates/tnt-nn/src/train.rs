@@ -214,16 +214,24 @@ impl ScalarF32 for Tensor<1> {
     }
 }
 
-/// Mean softmax cross-entropy `[1]`, accuracy and p(same) per pair.
-fn loss_and_stats(logits: Tensor<2>, labels: &[u8], device: &Device) -> (Tensor<1>, f32, Vec<f32>) {
+/// The training loss: mean softmax cross-entropy `[1]` of `[B, 2]` logits against labels (0 = same).
+pub fn cross_entropy(logits: Tensor<2>, labels: &[u8], device: &Device) -> Tensor<1> {
     let b = labels.len();
     let onehot: Vec<f32> = labels
         .iter()
         .flat_map(|&l| if l == 0 { [1.0, 0.0] } else { [0.0, 1.0] })
         .collect();
     let target = Tensor::<2>::from_data(TensorData::new(onehot, [b, 2]), device);
-    let logp = log_softmax(logits.clone(), 1);
-    let loss = (logp * target).sum().neg().div_scalar(b as f32);
+    (log_softmax(logits, 1) * target)
+        .sum()
+        .neg()
+        .div_scalar(b as f32)
+}
+
+/// Mean softmax cross-entropy `[1]`, accuracy and p(same) per pair.
+fn loss_and_stats(logits: Tensor<2>, labels: &[u8], device: &Device) -> (Tensor<1>, f32, Vec<f32>) {
+    let b = labels.len();
+    let loss = cross_entropy(logits.clone(), labels, device);
     let v = logits.into_data().try_to_vec::<f32>().expect("f32 logits");
     let mut correct = 0usize;
     let mut probs = Vec::with_capacity(b);

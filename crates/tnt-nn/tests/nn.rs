@@ -2,8 +2,7 @@
 
 use std::collections::HashMap;
 
-use tnt_nn::burn::tensor::activation::log_softmax;
-use tnt_nn::burn::tensor::{Device, Tensor, TensorData};
+use tnt_nn::burn::tensor::{Device, Gradients, Tensor, TensorData};
 use tnt_nn::*;
 
 fn tensors(batch: &PairBatch, device: &Device) -> (Tensor<3>, Tensor<3>) {
@@ -134,17 +133,13 @@ fn appearance_rows_are_exchangeable() {
     assert!(max_diff(&logits(&net, &batch), &logits(&net, &swapped)) < 1e-5);
 }
 
-fn ce_loss(logits: Tensor<2>, labels: &[u8], device: &Device) -> Tensor<1> {
-    let b = labels.len();
-    let onehot: Vec<f32> = labels
-        .iter()
-        .flat_map(|&l| if l == 0 { [1.0, 0.0] } else { [0.0, 1.0] })
-        .collect();
-    let target = Tensor::<2>::from_data(TensorData::new(onehot, [b, 2]), device);
-    (log_softmax(logits, 1) * target)
-        .sum()
-        .neg()
-        .div_scalar(b as f32)
+/// The gradient of one parameter tensor, flattened.
+fn grad_of<const D: usize>(w: Tensor<D>, grads: &Gradients) -> Vec<f32> {
+    w.grad(grads)
+        .unwrap()
+        .into_data()
+        .try_to_vec::<f32>()
+        .unwrap()
 }
 
 #[test]
@@ -158,59 +153,33 @@ fn gradients_match_finite_differences() {
             .unwrap()
             .with_fused_kernels(fused);
         let (f, m) = tensors(&batch, &ad);
-        let loss = ce_loss(net.forward(f, m), &labels, &ad);
+        let loss = cross_entropy(net.forward(f, m), &labels, &ad);
         let grads = loss.backward();
         let analytic: HashMap<&str, Vec<f32>> = [
-            ("x.conv1.k3.weight", net.location[0].conv1[1].weight.val()),
-            ("h.conv2.k2.weight", net.location[3].conv2[0].weight.val()),
+            (
+                "x.conv1.k3.weight",
+                grad_of(net.location[0].conv1[1].weight.val(), &grads),
+            ),
+            (
+                "h.conv2.k2.weight",
+                grad_of(net.location[3].conv2[0].weight.val(), &grads),
+            ),
             (
                 "app.conv1.k2.weight",
-                net.appearance[0].conv1[0].weight.val(),
+                grad_of(net.appearance[0].conv1[0].weight.val(), &grads),
             ),
             (
                 "app.conv3.k3.weight",
-                net.appearance[0].conv3[1].weight.val(),
+                grad_of(net.appearance[0].conv3[1].weight.val(), &grads),
             ),
+            (
+                "y.conv3.k2.bias",
+                grad_of(net.location[1].conv3[0].bias.val(), &grads),
+            ),
+            ("fc2.bias", grad_of(net.fc[1].bias.val(), &grads)),
+            ("fc1.weight", grad_of(net.fc[0].weight.val(), &grads)),
         ]
         .into_iter()
-        .map(|(n, w)| {
-            (
-                n,
-                w.grad(&grads)
-                    .unwrap()
-                    .into_data()
-                    .try_to_vec::<f32>()
-                    .unwrap(),
-            )
-        })
-        .chain(
-            [
-                ("y.conv3.k2.bias", net.location[1].conv3[0].bias.val()),
-                ("fc2.bias", net.fc[1].bias.val()),
-            ]
-            .into_iter()
-            .map(|(n, w)| {
-                (
-                    n,
-                    w.grad(&grads)
-                        .unwrap()
-                        .into_data()
-                        .try_to_vec::<f32>()
-                        .unwrap(),
-                )
-            }),
-        )
-        .chain(std::iter::once((
-            "fc1.weight",
-            net.fc[0]
-                .weight
-                .val()
-                .grad(&grads)
-                .unwrap()
-                .into_data()
-                .try_to_vec::<f32>()
-                .unwrap(),
-        )))
         .collect();
 
         // Finite differences on a plain device, perturbing stored values.
@@ -225,7 +194,7 @@ fn gradients_match_finite_differences() {
                 .unwrap()
                 .with_fused_kernels(fused);
             let (f, m) = tensors_of(&batch, &dev);
-            ce_loss(n.forward(f, m), &labels, &dev)
+            cross_entropy(n.forward(f, m), &labels, &dev)
                 .into_data()
                 .try_to_vec::<f32>()
                 .unwrap()[0] as f64
