@@ -165,7 +165,12 @@ fn edge_matrix(
     let mut y = Vec::new();
     for r in pool.rounds() {
         for &(i, j, l) in &r.edges {
-            x.push(edge_features(&r.tracklets[i], &r.tracklets[j], cfg, 1080.0));
+            x.push(edge_features(
+                &r.tracklets[i],
+                &r.tracklets[j],
+                cfg,
+                r.image.1,
+            ));
             y.push(l);
         }
     }

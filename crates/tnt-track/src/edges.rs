@@ -110,6 +110,8 @@ pub fn edge_label(a: Identity, b: Identity) -> Option<u8> {
 /// One round's tracklets and its labelled edges `(first, second, label)`, `first` ending first.
 #[derive(Debug, Clone, Default)]
 pub struct EdgeRound {
+    /// Image size of the sequence (the features' normaliser).
+    pub image: (f64, f64),
     /// The round's tracklets.
     pub tracklets: Vec<Tracklet>,
     /// What ground truth says each tracklet is.
@@ -186,6 +188,7 @@ pub fn edge_round(
         })
         .collect();
     EdgeRound {
+        image,
         tracklets,
         identities: ids,
         features,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::TrackerConfig;
 use crate::cost::{pairwise, EdgeScorer};
 use crate::graph::{boundary_error, Graph};
-use crate::motion::line_fit_at;
+use crate::motion::line_fit;
 use crate::tracklet::Tracklet;
 
 /// Number of features per edge.
@@ -49,10 +49,7 @@ fn velocity(t: &Tracklet, head: bool, k: usize) -> (f64, f64) {
         xs[i] = b.x + b.w / 2.0;
         ys[i] = b.y + b.h / 2.0;
     }
-    (
-        line_fit_at(&xs[..n], 1.0) - line_fit_at(&xs[..n], 0.0),
-        line_fit_at(&ys[..n], 1.0) - line_fit_at(&ys[..n], 0.0),
-    )
+    (line_fit(&xs[..n]).2, line_fit(&ys[..n]).2)
 }
 
 /// Features of the pair (`a`, `b` in any order), all scale-free: gap / max_gap, the centre

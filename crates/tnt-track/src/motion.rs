@@ -9,11 +9,11 @@ pub trait MotionModel: Sync {
     fn predict(&self, history: &[BBox], frame: u32) -> BBox;
 }
 
-/// Least-squares line through `(i, v_i)`, evaluated at `x`.
-pub fn line_fit_at(values: &[f64], x: f64) -> f64 {
+/// Least-squares line through `(i, v_i)`: `(mean i, mean v, slope)`; slope 0 for fewer than two values.
+pub fn line_fit(values: &[f64]) -> (f64, f64, f64) {
     let n = values.len() as f64;
     if values.len() < 2 {
-        return values.first().copied().unwrap_or(0.0);
+        return (0.0, values.first().copied().unwrap_or(0.0), 0.0);
     }
     let mx = (n - 1.0) / 2.0;
     let my = values.iter().sum::<f64>() / n;
@@ -24,7 +24,16 @@ pub fn line_fit_at(values: &[f64], x: f64) -> f64 {
         sxy += dx * (v - my);
         sxx += dx * dx;
     }
-    my + sxy / sxx * (x - mx)
+    (mx, my, sxy / sxx)
+}
+
+/// Least-squares line through `(i, v_i)`, evaluated at `x`.
+pub fn line_fit_at(values: &[f64], x: f64) -> f64 {
+    let (mx, my, slope) = line_fit(values);
+    if values.len() < 2 {
+        return my;
+    }
+    my + slope * (x - mx)
 }
 
 /// Constant-velocity extrapolation of centre and size over the last `frames + 1` boxes (reference 6.2).
