@@ -114,8 +114,6 @@ pub struct EdgeRound {
     pub image: (f64, f64),
     /// The round's tracklets.
     pub tracklets: Vec<Tracklet>,
-    /// What ground truth says each tracklet is.
-    pub identities: Vec<Identity>,
     /// Window features of every tracklet.
     pub features: Vec<TrackFeatures>,
     /// Labelled edges.
@@ -190,7 +188,6 @@ pub fn edge_round(
     EdgeRound {
         image,
         tracklets,
-        identities: ids,
         features,
         edges,
     }

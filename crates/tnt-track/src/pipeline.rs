@@ -27,8 +27,6 @@ pub struct RunStats {
     pub edges: usize,
     /// Output trajectories.
     pub trajectories: usize,
-    /// Whether camera motion was estimated and compensated.
-    pub camera_moves: bool,
     /// Clustering statistics.
     pub clustering: ClusterStats,
     /// Seconds in tracklet generation.
@@ -136,7 +134,6 @@ pub fn track(
     let stage = tracklet_stage(&local, len, seq.image, cfg, motion, appearance);
     stats.detections = stage.detections;
     stats.tracklets = stage.tracklets.len();
-    stats.camera_moves = !stage.path.is_identity();
     let (tracklets, path) = (stage.tracklets, stage.path);
     let work = path.working(&tracklets);
     let work: &[Tracklet] = &work;
