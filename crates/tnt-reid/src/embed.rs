@@ -1,0 +1,161 @@
+//! Embedding a sequence's detections: decode each frame once, crop its detections, batch crops across
+//! frames through the network, and cache the result on disk.
+
+use std::path::Path;
+
+use rayon::prelude::*;
+use tnt_mot::{Detection, SeqDir};
+
+use crate::cache;
+use crate::crop::{crop_into, CROP_LEN};
+use crate::error::{io_err, ReidError, Result};
+use crate::net::ReidNet;
+use crate::weights::{ReidWeights, DIM};
+
+/// Crops per network batch by default.
+pub const DEFAULT_BATCH: usize = 64;
+
+/// The re-ID network with its batch size and weight fingerprint.
+pub struct Embedder {
+    net: ReidNet,
+    /// Crops per forward pass.
+    pub batch: usize,
+    fingerprint: u64,
+}
+
+/// Whether a sequence has frame images (its first frame's image file exists).
+pub fn has_images(seq: &SeqDir) -> bool {
+    seq.image_path(1).is_file()
+}
+
+/// Decodes one frame image to RGB8: (width, height, pixels).
+pub fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
+    let bytes = std::fs::read(path).map_err(io_err(path))?;
+    let img = image::load_from_memory(&bytes).map_err(|e| ReidError::Image {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let rgb = img.to_rgb8();
+    let (w, h) = rgb.dimensions();
+    Ok((w, h, rgb.into_raw()))
+}
+
+impl Embedder {
+    /// An embedder for `weights` on `device`.
+    pub fn new(weights: &ReidWeights, device: &burn::tensor::Device) -> Embedder {
+        Embedder {
+            net: ReidNet::new(weights, device),
+            batch: DEFAULT_BATCH,
+            fingerprint: weights.fingerprint(),
+        }
+    }
+
+    /// Embeds `crops.len() / CROP_LEN` normalised crops in batches: `n x 512`.
+    pub fn embed_crops(&self, crops: &[f32]) -> Vec<f32> {
+        let n = crops.len() / CROP_LEN;
+        let mut out = Vec::with_capacity(n * DIM);
+        for chunk in crops.chunks(self.batch.max(1) * CROP_LEN) {
+            out.extend(self.net.embed(chunk, chunk.len() / CROP_LEN));
+        }
+        out
+    }
+
+    /// Embeds every detection of `dets` (in order) from the sequence's frame images;
+    /// `progress(k)` is called with the number of detections done so far.
+    pub fn embed_detections(
+        &self,
+        seq: &SeqDir,
+        dets: &[Detection],
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<f32>> {
+        // Detection indices by frame, frames in order.
+        let mut order: Vec<usize> = (0..dets.len()).collect();
+        order.sort_by_key(|&i| (dets[i].frame, i));
+        let mut frames: Vec<(u32, Vec<usize>)> = Vec::new();
+        for i in order {
+            match frames.last_mut() {
+                Some((f, v)) if *f == dets[i].frame => v.push(i),
+                _ => frames.push((dets[i].frame, vec![i])),
+            }
+        }
+        let mut out = vec![0.0f32; dets.len() * DIM];
+        let mut done = 0usize;
+        let mut k = 0;
+        while k < frames.len() {
+            // Frames until a batch is full.
+            let mut end = k;
+            let mut n = 0;
+            while end < frames.len() && (n < self.batch || end == k) {
+                n += frames[end].1.len();
+                end += 1;
+            }
+            let group = &frames[k..end];
+            let crops: Vec<Vec<f32>> = group
+                .par_iter()
+                .map(|(f, idx)| -> Result<Vec<f32>> {
+                    let (w, h, rgb) = decode(&seq.image_path(*f))?;
+                    let mut c = vec![0.0f32; idx.len() * CROP_LEN];
+                    for (slot, &i) in c.chunks_exact_mut(CROP_LEN).zip(idx) {
+                        let b = dets[i].bbox;
+                        crop_into(&rgb, w, h, (b.x, b.y, b.w, b.h), slot);
+                    }
+                    Ok(c)
+                })
+                .collect::<Result<_>>()?;
+            let flat: Vec<f32> = crops.concat();
+            let emb = self.embed_crops(&flat);
+            let rows = group.iter().flat_map(|(_, idx)| idx.iter().copied());
+            for (r, i) in emb.chunks_exact(DIM).zip(rows) {
+                out[i * DIM..(i + 1) * DIM].copy_from_slice(r);
+            }
+            done += n;
+            progress(done);
+            k = end;
+        }
+        Ok(out)
+    }
+
+    /// The sequence's embeddings for detection file `det_path` (parsed as `dets`), from the cache in
+    /// `cache_dir` when it holds them, else computed and stored there. Returns the embeddings and
+    /// whether they came from the cache.
+    pub fn sequence_embeddings(
+        &self,
+        seq: &SeqDir,
+        det_path: &Path,
+        dets: &[Detection],
+        cache_dir: Option<&Path>,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<(Vec<f32>, bool)> {
+        let Some(dir) = cache_dir else {
+            return Ok((self.embed_detections(seq, dets, progress)?, false));
+        };
+        let det_bytes = std::fs::read(det_path).map_err(io_err(det_path))?;
+        let mut frames: Vec<u32> = dets.iter().map(|d| d.frame).collect();
+        frames.sort_unstable();
+        frames.dedup();
+        let mut images = Vec::with_capacity(frames.len());
+        for f in frames {
+            let p = seq.image_path(f);
+            let len = std::fs::metadata(&p).map_err(io_err(&p))?.len();
+            images.push((
+                p.file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                len,
+            ));
+        }
+        let key = cache::cache_key(&det_bytes, &images, self.fingerprint);
+        let stem = det_path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "det".into());
+        let path = cache::cache_path(dir, seq.name(), &stem, key);
+        if let Some(v) = cache::read(&path, key, dets.len(), DIM)? {
+            progress(dets.len());
+            return Ok((v, true));
+        }
+        let v = self.embed_detections(seq, dets, progress)?;
+        cache::write(&path, key, DIM, &v)?;
+        Ok((v, false))
+    }
+}

@@ -1,0 +1,31 @@
+//! Appearance for TNT: the 512-d person re-identification embedding of every detection crop.
+//!
+//! The network is the small residual network of DeepSORT trained on Market-1501 (input 3x128x64 RGB
+//! with ImageNet normalisation; a 3x3 stem conv, batch norm, ReLU and 3x3/2 max pool; four layers of
+//! two basic blocks with 64/128/256/512 channels, layers 2-4 halving the resolution with a 1x1
+//! projection shortcut; global average pooling; L2 normalisation). [`ReidWeights::from_torch`]
+//! imports the torch checkpoint (legacy `.t7` or zip `.pt`, read by `pytorch-reader`) and folds each
+//! batch norm into its convolution; the result is saved as safetensors. [`ReidNet`] runs it in burn
+//! (flex on the CPU, CUDA with the `cuda` feature). [`crop`] cuts and normalises detection crops,
+//! [`Embedder`] batches them across frames, and [`cache`] keeps a sequence's embeddings on disk.
+#![warn(missing_docs)]
+
+pub mod cache;
+pub mod crop;
+mod embed;
+mod error;
+mod net;
+mod weights;
+
+pub use embed::{decode, has_images, Embedder, DEFAULT_BATCH};
+pub use error::{ReidError, Result};
+pub use net::ReidNet;
+pub use weights::{
+    blocks, conv_list, torch_tensors, BlockSpec, ConvSpec, ConvWeights, RawTensors, ReidWeights,
+    CROP_H, CROP_W, DIM, FORMAT, FORMAT_KEY, STEM,
+};
+
+/// burn's flex CPU device.
+pub fn cpu_device() -> burn::tensor::Device {
+    burn::tensor::Device::flex()
+}
