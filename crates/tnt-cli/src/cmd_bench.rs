@@ -14,6 +14,144 @@ pub enum BenchCmd {
     Eval(BenchEvalArgs),
     /// Time `tnt track` on a benchmark root: frames/s end to end and per stage.
     Track(BenchTrackArgs),
+    /// Time re-ID embedding: crops/s of the network alone (batched real crops) and of decoding +
+    /// cropping + network on a sequence's frames, with GFLOP/s.
+    Embed(BenchEmbedArgs),
+}
+
+/// Arguments of `tnt bench embed`.
+#[derive(Args, Debug)]
+pub struct BenchEmbedArgs {
+    /// A sequence folder with frame images.
+    pub seq: PathBuf,
+    /// Detection file, relative to the sequence folder.
+    #[arg(long, default_value = "det/det.txt")]
+    pub det: PathBuf,
+    /// Crops to embed per repetition.
+    #[arg(long, default_value_t = 256)]
+    pub crops: usize,
+    /// Crops per forward pass.
+    #[arg(long, default_value_t = tnt_reid::DEFAULT_BATCH)]
+    pub batch: usize,
+    /// Repetitions (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Re-ID model (safetensors or torch checkpoint) [default: as `tnt track` finds it].
+    #[arg(long)]
+    pub reid_model: Option<PathBuf>,
+    /// Also write the crops (N x 3 x 128 x 64 f32) and their embeddings (N x 512 f32) here, for
+    /// comparing against another implementation on exactly these inputs.
+    #[arg(long)]
+    pub dump: Option<PathBuf>,
+}
+
+/// Multiply-adds x 2 of one 128x64 crop through the re-ID network.
+pub fn reid_flops() -> f64 {
+    let mut h = tnt_reid::CROP_H;
+    let mut w = tnt_reid::CROP_W;
+    let conv = |s: &tnt_reid::ConvSpec, h: usize, w: usize| {
+        2.0 * (s.cin * s.k * s.k * s.cout) as f64 * (h / s.stride * (w / s.stride)) as f64
+    };
+    let mut f = conv(&tnt_reid::STEM, h, w);
+    h /= 2;
+    w /= 2;
+    for b in tnt_reid::blocks() {
+        f += conv(&b.conv1, h, w);
+        if let Some(d) = &b.down {
+            f += conv(d, h, w);
+        }
+        h /= b.conv1.stride;
+        w /= b.conv1.stride;
+        f += conv(&b.conv2, h, w);
+    }
+    f
+}
+
+fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
+    use tnt_reid::crop::{crop_into, CROP_LEN};
+    let seq = tnt_mot::SeqDir::open(&a.seq)?;
+    let dets = tnt_mot::records::load_detections(&seq.dir.join(&a.det), Some(seq.info.seq_length))?;
+    let path = a
+        .reid_model
+        .clone()
+        .or_else(|| {
+            crate::appearance::AppearanceArgs {
+                appearance: crate::appearance::AppearanceMode::Auto,
+                reid_model: None,
+                cache_dir: None,
+                no_cache: true,
+                app_model: None,
+            }
+            .reid_path()
+        })
+        .ok_or_else(|| {
+            anyhow::anyhow!("no re-ID model: pass --reid-model or run `tnt models fetch`")
+        })?;
+    let weights = crate::appearance::load_reid(&path)?;
+    let mut emb = tnt_reid::Embedder::new(&weights, &tnt_reid::cpu_device());
+    emb.batch = a.batch.max(1);
+    // Real crops: the first `crops` detections in frame order.
+    let mut crops = Vec::with_capacity(a.crops * CROP_LEN);
+    let mut frame = 0;
+    let mut img = (0, 0, Vec::new());
+    for d in dets.iter().take(a.crops) {
+        if d.frame != frame {
+            frame = d.frame;
+            img = tnt_reid::decode(&seq.image_path(frame))?;
+        }
+        let mut c = vec![0.0f32; CROP_LEN];
+        crop_into(
+            &img.2,
+            img.0,
+            img.1,
+            (d.bbox.x, d.bbox.y, d.bbox.w, d.bbox.h),
+            &mut c,
+        );
+        crops.extend(c);
+    }
+    let n = crops.len() / CROP_LEN;
+    let gflop = reid_flops() / 1e9;
+    println!(
+        "tnt bench embed: {n} real crops of {}, batch {}, {} threads, {gflop:.3} GFLOP per crop, median of {} runs",
+        seq.name(),
+        emb.batch,
+        rayon::current_num_threads(),
+        a.repeat
+    );
+    let _ = emb.embed_crops(&crops[..CROP_LEN * n.min(emb.batch)]); // warm-up
+    let mut times = Vec::new();
+    let mut out = Vec::new();
+    for _ in 0..a.repeat.max(1) {
+        let t = Instant::now();
+        out = emb.embed_crops(&crops);
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let t = times[times.len() / 2];
+    println!(
+        "network only:        {:8.1} crops/s  {:7.1} GFLOP/s  ({:.2} ms per crop)",
+        n as f64 / t,
+        n as f64 * gflop / t,
+        1e3 * t / n as f64
+    );
+    // End to end on the frames: decode + crop + network (no cache).
+    let sub: Vec<tnt_mot::Detection> = dets.iter().take(a.crops).copied().collect();
+    let t0 = Instant::now();
+    let _ = emb.embed_detections(&seq, &sub, &|_| {})?;
+    let te = t0.elapsed().as_secs_f64();
+    println!(
+        "decode+crop+network: {:8.1} crops/s  ({} frames decoded)",
+        sub.len() as f64 / te,
+        sub.last().map(|d| d.frame).unwrap_or(0)
+    );
+    if let Some(dir) = &a.dump {
+        std::fs::create_dir_all(dir)?;
+        let le = |v: &[f32]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        tnt_mot::records::write_atomic(&dir.join("crops.f32"), &le(&crops))?;
+        tnt_mot::records::write_atomic(&dir.join("embeddings.f32"), &le(&out))?;
+        println!("wrote {n} crops and embeddings to {}", dir.display());
+    }
+    Ok(())
 }
 
 /// Arguments of `tnt bench track`.
@@ -50,7 +188,9 @@ fn bench_track(a: BenchTrackArgs) -> Result<()> {
     let (m, lo) = time(a.repeat, || {
         let res: Vec<_> = seqs
             .par_iter()
-            .map(|s| crate::cmd_track::track_sequence(s, det, a.frames, &cfg, scorer.as_ref()))
+            .map(|s| {
+                crate::cmd_track::track_sequence(s, det, a.frames, &cfg, scorer.as_ref(), None)
+            })
             .collect::<Result<Vec<_>>>()?;
         stage = [0.0; 4];
         frames = 0;
@@ -126,6 +266,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
     let a = match cmd {
         BenchCmd::Eval(a) => a,
         BenchCmd::Track(a) => return bench_track(a),
+        BenchCmd::Embed(a) => return bench_embed(a),
     };
     let seqs = tnt_mot::discover(&a.gt, None)?;
     let opts = EvalOptions {

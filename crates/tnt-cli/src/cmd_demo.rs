@@ -74,6 +74,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
             FrameSel::All,
             &cfg,
             scorer.as_ref(),
+            None,
         )?;
         let dir = root.join(name);
         tnt_mot::records::write_tracks(&dir.join("SYNTH-01.txt"), &recs)?;

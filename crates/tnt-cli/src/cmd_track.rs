@@ -10,9 +10,9 @@ use tnt_mot::{EvalOptions, FrameSel, SeqDir};
 use tnt_track::config::CostKind;
 use tnt_track::cost::{EdgeScorer, MotionCost};
 use tnt_track::motion::ConstantVelocity;
-use tnt_track::tracklet::NoAppearance;
 use tnt_track::{RunStats, TrackerConfig};
 
+use crate::appearance::{Appearance, AppearanceArgs};
 use crate::settings;
 
 /// Arguments of `tnt track`.
@@ -57,6 +57,8 @@ pub struct TrackArgs {
     /// Print every setting with its default as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
+    #[command(flatten)]
+    pub app: AppearanceArgs,
 }
 
 /// Builds the edge scorer the settings ask for.
@@ -68,11 +70,17 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
                 Some(path) => {
                     let text = std::fs::read_to_string(path)
                         .with_context(|| format!("reading {}", path.display()))?;
-                    crate::nn::linear_from_toml(&text, &path.display().to_string())?
+                    crate::nn::linear_from_toml(
+                        &text,
+                        &path.display().to_string(),
+                        &tnt_track::linear::FEATURE_NAMES,
+                    )?
                 }
-                None => {
-                    crate::nn::linear_from_toml(crate::nn::DEFAULT_LINEAR, "built-in linear model")?
-                }
+                None => crate::nn::linear_from_toml(
+                    crate::nn::DEFAULT_LINEAR,
+                    "built-in linear model",
+                    &tnt_track::linear::FEATURE_NAMES,
+                )?,
             };
             Ok(Box::new(tnt_track::linear::LinearCost {
                 model,
@@ -97,6 +105,9 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
     }
 }
 
+/// Appearance for tracking: the re-ID network and the edge model that stacks its similarities.
+pub type AppearanceUse<'a> = Option<(&'a Appearance, &'a tnt_track::linear::LinearModel)>;
+
 /// Tracks one sequence's selected frames; returns the records (original numbering) and stats.
 pub fn track_sequence(
     seq: &SeqDir,
@@ -104,11 +115,15 @@ pub fn track_sequence(
     frames: FrameSel,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
+    app: AppearanceUse,
 ) -> Result<(Vec<tnt_mot::TrackRecord>, RunStats)> {
     let len = seq.info.seq_length;
     let (first, last) = frames.resolve(len)?;
     let det_path = seq.dir.join(det);
-    let dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
+    let mut dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
+    if tnt_track::detections::normalise_scores(&mut dets, cfg.score_norm, cfg.rank_floor) {
+        tracing::info!(seq = seq.name(), "detection scores rank-normalised to 0..1");
+    }
     let image = seq
         .info
         .image_size()
@@ -123,17 +138,22 @@ pub fn track_sequence(
     let motion = ConstantVelocity {
         frames: cfg.linear_pred_frames,
     };
+    let emb = match app {
+        Some((a, _)) => a.sequence(seq, &det_path, &dets)?,
+        None => None,
+    };
     let out = tnt_track::track(
         &tnt_track::Sequence {
             detections: &dets,
             first,
             last,
             image,
+            embeddings: emb.as_ref(),
         },
         cfg,
         scorer,
         &motion,
-        &NoAppearance,
+        app.map(|(_, m)| m),
     )
     .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))?;
     Ok((out.records, out.stats))
@@ -162,6 +182,12 @@ pub fn run(a: TrackArgs) -> Result<()> {
     }
     let seqs = tnt_mot::discover(input, a.seqs.as_deref())?;
     let scorer = scorer(&cfg, a.model.as_deref())?;
+    let appearance = a.app.setup(&seqs)?;
+    let app_model = match &appearance {
+        Some(_) => Some(a.app.edge_model()?),
+        None => None,
+    };
+    let app = appearance.as_ref().zip(app_model.as_ref());
     let bar = crate::report::progress(
         seqs.len() as u64,
         "{bar:30} {pos}/{len} sequences tracked {msg}",
@@ -170,7 +196,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
     let results: Vec<Result<(String, RunStats)>> = seqs
         .par_iter()
         .map(|s| {
-            let (recs, stats) = track_sequence(s, &a.det, a.frames, &cfg, scorer.as_ref())?;
+            let (recs, stats) = track_sequence(s, &a.det, a.frames, &cfg, scorer.as_ref(), app)?;
             let path = out.join(format!("{}.txt", s.name()));
             tnt_mot::records::write_tracks(&path, &recs)?;
             bar.inc(1);

@@ -80,6 +80,17 @@ pub struct TrainArgs {
     /// linking (1.0 tuned on the MOT17 first halves).
     #[arg(long, default_value_t = 1.0)]
     pub link_prior: f64,
+    /// TOML tracker settings for the tracklets whose edges train `linear`, `appearance` and --edges.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one tracker setting for those tracklets, e.g. --set det_thresh=0.3 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Location edge model under `--arch appearance` [default: the built-in linear model].
+    #[arg(long)]
+    pub base_model: Option<PathBuf>,
+    #[command(flatten)]
+    pub app: crate::appearance::AppearanceArgs,
 }
 
 /// One sequence's inputs, read once and shared by every pair source.
@@ -88,6 +99,8 @@ struct SeqData {
     image: (f64, f64),
     gt: Vec<tnt_mot::GtRecord>,
     dets: Vec<tnt_mot::Detection>,
+    /// One embedding per detection (`--arch appearance` only).
+    emb: Option<tnt_track::appearance::Embeddings>,
 }
 
 /// Reads every sequence's ground truth and detections (`--det`).
@@ -98,7 +111,9 @@ fn load(a: &TrainArgs) -> Result<Vec<SeqData>> {
         .map(|s| {
             let len = s.info.seq_length;
             let (gt, _) = tnt_mot::records::load_gt(&s.gt_path(), None, Some(len))?;
-            let dets = tnt_mot::records::load_detections(&s.dir.join(&a.det), Some(len))?;
+            let mut dets = tnt_mot::records::load_detections(&s.dir.join(&a.det), Some(len))?;
+            let c = crate::settings::load(a.config.as_deref(), &a.set)?;
+            tnt_track::detections::normalise_scores(&mut dets, c.score_norm, c.rank_floor);
             let image = s
                 .info
                 .image_size()
@@ -109,15 +124,21 @@ fn load(a: &TrainArgs) -> Result<Vec<SeqData>> {
                 image,
                 gt,
                 dets,
+                emb: None,
             })
         })
         .collect()
 }
 
 /// Labelled tracker edges of every sequence's `frames`, `rounds` generation rounds each.
-fn edge_pool(data: &[SeqData], frames: FrameSel, rounds: usize, seed: u64) -> Result<EdgePool> {
+fn edge_pool(
+    data: &[SeqData],
+    cfg: &tnt_track::TrackerConfig,
+    frames: FrameSel,
+    rounds: usize,
+    seed: u64,
+) -> Result<EdgePool> {
     use rayon::prelude::*;
-    let cfg = tnt_track::TrackerConfig::default();
     let aug = EdgeAugment {
         rounds,
         ..Default::default()
@@ -129,7 +150,19 @@ fn edge_pool(data: &[SeqData], frames: FrameSel, rounds: usize, seed: u64) -> Re
             let range = frames.resolve(s.len)?;
             let mut rng = Rng::new(seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
             Ok((0..aug.rounds.max(1))
-                .map(|r| edge_round(&s.dets, &s.gt, range, s.image, &cfg, &aug, &mut rng, r))
+                .map(|r| {
+                    edge_round(
+                        &s.dets,
+                        s.emb.as_ref(),
+                        &s.gt,
+                        range,
+                        s.image,
+                        cfg,
+                        &aug,
+                        &mut rng,
+                        r,
+                    )
+                })
                 .collect())
         })
         .collect();
@@ -177,11 +210,48 @@ fn edge_matrix(
     (x, y)
 }
 
+/// Writes a linear model file atomically and says so.
+fn save_linear(out: &std::path::Path, m: &LinearModel, names: &[&str], t0: Instant) -> Result<()> {
+    let text = crate::nn::linear_to_toml(m, names)?;
+    tnt_mot::records::write_atomic(out, text.as_bytes())
+        .with_context(|| format!("writing {}", out.display()))?;
+    eprintln!(
+        "saved {} after {:.1} s",
+        out.display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Prints accuracy and ROC AUC of edge logits `logit(x)` against labels (0 = same object).
+fn report_edges<const N: usize>(
+    name: &str,
+    x: &[[f64; N]],
+    y: &[u8],
+    logit: &dyn Fn(&[f64; N]) -> f64,
+) {
+    let probs: Vec<f32> = x
+        .iter()
+        .map(|r| (1.0 / (1.0 + (-logit(r)).exp())) as f32)
+        .collect();
+    let acc = probs
+        .iter()
+        .zip(y)
+        .filter(|(p, &l)| (**p > 0.5) == (l == 0))
+        .count() as f64
+        / y.len().max(1) as f64;
+    eprintln!(
+        "{name}: {} edges, acc {acc:.4}, AUC {:.4}",
+        y.len(),
+        roc_auc(&probs, y)
+    );
+}
+
 /// `tnt train --arch linear`: fits the logistic edge model on the tracker's own first-half edges.
 fn run_linear(a: &TrainArgs, data: &[SeqData]) -> Result<()> {
     let t0 = Instant::now();
-    let cfg = tnt_track::TrackerConfig::default();
-    let pool = edge_pool(data, a.frames, a.edge_rounds, a.seed)?;
+    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
+    let pool = edge_pool(data, &cfg, a.frames, a.edge_rounds, a.seed)?;
     let (x, y) = edge_matrix(&pool, &cfg);
     let (s, d) = pool.counts();
     eprintln!(
@@ -193,38 +263,101 @@ fn run_linear(a: &TrainArgs, data: &[SeqData]) -> Result<()> {
     let mut model = LinearModel::fit(&x, &y, a.l2).map_err(anyhow::Error::msg)?;
     model.bias += a.link_prior;
     let report = |name: &str, x: &[[f64; N_FEATURES]], y: &[u8]| {
-        let probs: Vec<f32> = x
-            .iter()
-            .map(|r| (1.0 / (1.0 + (-model.logit(r)).exp())) as f32)
-            .collect();
-        let acc = probs
-            .iter()
-            .zip(y)
-            .filter(|(p, &l)| (**p > 0.5) == (l == 0))
-            .count() as f64
-            / y.len().max(1) as f64;
-        eprintln!(
-            "{name}: {} edges, acc {acc:.4}, AUC {:.4}",
-            y.len(),
-            roc_auc(&probs, y)
-        );
+        report_edges(name, x, y, &|r| model.logit(r))
     };
     report("train edges", &x, &y);
-    let val = edge_pool(data, a.val_frames, 1, a.seed)?;
+    let val = edge_pool(data, &cfg, a.val_frames, 1, a.seed)?;
     let (vx, vy) = edge_matrix(&val, &cfg);
     report(&format!("val edges ({})", a.val_frames), &vx, &vy);
     for (k, name) in FEATURE_NAMES.iter().enumerate() {
         tracing::info!("{name}: weight {:.4}", model.weights[k]);
     }
-    let text = crate::nn::linear_to_toml(&model)?;
-    tnt_mot::records::write_atomic(&a.out, text.as_bytes())
-        .with_context(|| format!("writing {}", a.out.display()))?;
+    save_linear(&a.out, &model, &FEATURE_NAMES, t0)
+}
+
+/// `tnt train --arch appearance`: fits the appearance edge model, which stacks the tail-to-head and
+/// mean embedding cosines of an edge on the location model's logit, on the tracker's own edges of
+/// sequences with frame images (real embeddings).
+fn run_appearance(a: &TrainArgs) -> Result<()> {
+    use tnt_track::appearance::{app_features, STACK_FEATURES};
+    let t0 = Instant::now();
+    let mut data = load(a)?;
+    let seqs = tnt_mot::discover(&a.data, None)?;
+    let app = a
+        .app
+        .setup(&seqs)?
+        .context("--arch appearance needs sequences with frame images and a re-ID model")?;
+    for (s, d) in seqs.iter().zip(data.iter_mut()) {
+        d.emb = app.sequence(s, &s.dir.join(&a.det), &d.dets)?;
+    }
+    data.retain(|d| d.emb.is_some());
+    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
+    let base = match &a.base_model {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            crate::nn::linear_from_toml(&text, &p.display().to_string(), &FEATURE_NAMES)?
+        }
+        None => crate::nn::linear_from_toml(
+            crate::nn::DEFAULT_LINEAR,
+            "built-in linear model",
+            &FEATURE_NAMES,
+        )?,
+    };
+    let matrix = |pool: &EdgePool| {
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        for r in pool.rounds() {
+            for &(i, j, l) in &r.edges {
+                let loc = base.logit(&edge_features(
+                    &r.tracklets[i],
+                    &r.tracklets[j],
+                    &cfg,
+                    r.image.1,
+                ));
+                let f = app_features(&r.appearance[i], &r.appearance[j]);
+                x.push([loc, f[0], f[1]]);
+                y.push(l);
+            }
+        }
+        (x, y)
+    };
+    let pool = edge_pool(&data, &cfg, a.frames, a.edge_rounds, a.seed)?;
+    let (x, y) = matrix(&pool);
+    let (s, d) = pool.counts();
     eprintln!(
-        "saved {} after {:.1} s",
-        a.out.display(),
-        t0.elapsed().as_secs_f64()
+        "fitting the appearance edge model on {} edges of {} ({s} same-object, {d} two-object; {} rounds)",
+        x.len(),
+        a.frames,
+        a.edge_rounds
     );
-    Ok(())
+    let mut model = LinearModel::fit(&x, &y, a.l2).map_err(anyhow::Error::msg)?;
+    model.bias += a.link_prior;
+    let report = report_edges::<3>;
+    let loc_only = |r: &[f64; 3]| r[0];
+    report("train edges, location only", &x, &y, &loc_only);
+    report("train edges, with appearance", &x, &y, &|r| model.logit(r));
+    let val = edge_pool(&data, &cfg, a.val_frames, 1, a.seed)?;
+    let (vx, vy) = matrix(&val);
+    report(
+        &format!("val edges ({}), location only", a.val_frames),
+        &vx,
+        &vy,
+        &loc_only,
+    );
+    report(
+        &format!("val edges ({}), with appearance", a.val_frames),
+        &vx,
+        &vy,
+        &|r| model.logit(r),
+    );
+    for (k, name) in STACK_FEATURES.iter().enumerate() {
+        eprintln!(
+            "  {name}: weight {:.4} (mean {:.4}, std {:.4})",
+            model.weights[k], model.mean[k], model.std[k]
+        );
+    }
+    save_linear(&a.out, &model, &STACK_FEATURES, t0)
 }
 
 /// Runs `tnt train`.
@@ -233,9 +366,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
         "fast" => TrackletNetConfig::fast(0),
         "paper" => TrackletNetConfig::paper(0),
         "linear" => return run_linear(&a, &load(&a)?),
-        other => bail!("--arch {other}: expected fast, paper or linear"),
+        "appearance" => return run_appearance(&a),
+        other => bail!("--arch {other}: expected fast, paper, linear or appearance"),
     };
     let data = load(&a)?;
+    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
     let train = sequences(&a, &data, a.frames)?;
     let val = sequences(&a, &data, a.val_frames)?;
     let scfg = SamplerConfig {
@@ -245,10 +380,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
     };
     let mut sampler = PairSampler::new(train, scfg.clone(), a.seed);
     // Validation on the tracker's own second-half edges (unaugmented): the pairs that matter.
-    let val_edges = edge_pool(&data, a.val_frames, 1, a.seed)?;
+    let val_edges = edge_pool(&data, &cfg, a.val_frames, 1, a.seed)?;
     let val_edge_batch = to_pair_batch(val_edges.all(4, net.window), true);
     if a.edges > 0.0 {
-        let pool = edge_pool(&data, a.frames, a.edge_rounds, a.seed)?;
+        let pool = edge_pool(&data, &cfg, a.frames, a.edge_rounds, a.seed)?;
         let (s, d) = pool.counts();
         eprintln!(
             "tracker edges from {}: {s} same-object, {d} two-object ({} rounds); {:.0}% of windows",

@@ -87,35 +87,37 @@ struct LinearFile {
     model: tnt_track::linear::LinearModel,
 }
 
-/// Serialises a linear edge model as TOML, with its format tag and feature names.
-pub fn linear_to_toml(m: &tnt_track::linear::LinearModel) -> anyhow::Result<String> {
+/// Serialises a linear edge model over features `names` as TOML, with its format tag and the names.
+pub fn linear_to_toml(
+    m: &tnt_track::linear::LinearModel,
+    names: &[&str],
+) -> anyhow::Result<String> {
     let f = LinearFile {
         format: LINEAR_FORMAT.into(),
-        features: tnt_track::linear::FEATURE_NAMES
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
+        features: names.iter().map(|s| s.to_string()).collect(),
         model: m.clone(),
     };
     Ok(toml::to_string(&f)?)
 }
 
-/// Parses and checks a linear edge model file's text (`what` names it in errors).
-pub fn linear_from_toml(text: &str, what: &str) -> anyhow::Result<tnt_track::linear::LinearModel> {
+/// Parses and checks a linear edge model file's text over features `names` (`what` names the file
+/// in errors).
+pub fn linear_from_toml(
+    text: &str,
+    what: &str,
+    expected: &[&str],
+) -> anyhow::Result<tnt_track::linear::LinearModel> {
     let f: LinearFile = toml::from_str(text)
         .map_err(|e| anyhow::anyhow!("{what}: not a linear edge model: {e}"))?;
     if f.format != LINEAR_FORMAT {
         anyhow::bail!("{what}: format `{}`, expected `{LINEAR_FORMAT}`", f.format);
     }
     let names: Vec<&str> = f.features.iter().map(|s| s.as_str()).collect();
-    if names != tnt_track::linear::FEATURE_NAMES {
-        anyhow::bail!(
-            "{what}: features {names:?} do not match this tracker's {:?}",
-            tnt_track::linear::FEATURE_NAMES
-        );
+    if names != expected {
+        anyhow::bail!("{what}: features {names:?} do not match the expected {expected:?}");
     }
     f.model
-        .validate()
+        .validate(expected.len())
         .map_err(|e| anyhow::anyhow!("{what}: {e}"))?;
     Ok(f.model)
 }

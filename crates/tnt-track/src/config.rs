@@ -24,6 +24,18 @@ pub enum CostKind {
     Linear,
 }
 
+/// How detection scores are brought to a common 0..1 scale before tracking.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ScoreNorm {
+    /// `rank` when any score of the file exceeds 1 (ACF-style scores), else `none`.
+    Auto,
+    /// Use the scores as they are.
+    None,
+    /// Replace each score by its rank quantile among the file's scores (0..1].
+    Rank,
+}
+
 /// Which clustering moves are enabled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -39,6 +51,13 @@ pub enum Moves {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
+    /// Score scale: `auto` (rank quantiles when a file's scores exceed 1), `none` or `rank`.
+    /// `det_thresh` and `min_len_score` apply to the normalised scores.
+    pub score_norm: ScoreNorm,
+    /// After rank normalisation, scores at or below this quantile become 0 (so `det_thresh` drops
+    /// them): the weakest part of a detector whose scores are not probabilities (0.3 tuned on the
+    /// PETS09-S2L1 ACF first half).
+    pub rank_floor: f64,
     /// Keep detections with score > this.
     pub det_thresh: f64,
     /// Containment suppression: drop the lower-scored box when intersection / area of either exceeds this (>= 1 disables).
@@ -114,12 +133,14 @@ pub struct TrackerConfig {
 impl Default for TrackerConfig {
     fn default() -> Self {
         TrackerConfig {
+            score_norm: ScoreNorm::Auto,
+            rank_floor: 0.3,
             det_thresh: 0.0,
             merge_iou: 0.7,
             iou_thresh: 0.5,
             matcher: Matcher::Greedy,
             linear_pred_frames: 5,
-            appearance_gate: 0.0,
+            appearance_gate: 0.6,
             min_len: 5,
             min_len_score: 1.0,
             max_gap: 90,

@@ -66,6 +66,34 @@ pub fn filter_frame(
     out[start..].sort_by_key(|d| d.source);
 }
 
+/// Brings a detection file's scores to 0..1 as `norm` asks; returns whether they changed. Rank
+/// normalisation maps each score to the fraction of the file's scores at or below it, so ties stay
+/// ties and the order is kept; quantiles at or below `floor` become 0.
+pub fn normalise_scores(
+    dets: &mut [Detection],
+    norm: crate::config::ScoreNorm,
+    floor: f64,
+) -> bool {
+    use crate::config::ScoreNorm;
+    let rank = match norm {
+        ScoreNorm::None => false,
+        ScoreNorm::Rank => true,
+        ScoreNorm::Auto => dets.iter().any(|d| d.score > 1.0),
+    };
+    if !rank || dets.is_empty() {
+        return false;
+    }
+    let mut sorted: Vec<f64> = dets.iter().map(|d| d.score).collect();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len() as f64;
+    for d in dets.iter_mut() {
+        let at_or_below = sorted.partition_point(|&s| s <= d.score);
+        let q = at_or_below as f64 / n;
+        d.score = if q <= floor { 0.0 } else { q };
+    }
+    true
+}
+
 /// Groups detections by frame (1..=len) and filters every frame; returns per-frame offsets into the list.
 pub fn prepare(
     dets: &[Detection],
@@ -99,6 +127,36 @@ pub fn prepare(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rank_normalisation_only_for_scores_beyond_one() {
+        use crate::config::ScoreNorm;
+        let mk = |s: &[f64]| -> Vec<Detection> {
+            s.iter()
+                .map(|&score| Detection {
+                    frame: 1,
+                    bbox: BBox::new(0.0, 0.0, 1.0, 1.0),
+                    score,
+                })
+                .collect()
+        };
+        let mut a = mk(&[0.9, 0.2, 0.5]);
+        assert!(!normalise_scores(&mut a, ScoreNorm::Auto, 0.0));
+        assert_eq!(a[0].score, 0.9);
+        let mut b = mk(&[80.0, 3.0, 40.0, 40.0]);
+        assert!(normalise_scores(&mut b, ScoreNorm::Auto, 0.0));
+        let s: Vec<f64> = b.iter().map(|d| d.score).collect();
+        assert_eq!(s, vec![1.0, 0.25, 0.75, 0.75]);
+        let mut c = mk(&[0.9, 0.2]);
+        assert!(normalise_scores(&mut c, ScoreNorm::Rank, 0.0));
+        assert_eq!(c[1].score, 0.5);
+        let mut d = mk(&[80.0]);
+        assert!(!normalise_scores(&mut d, ScoreNorm::None, 0.0));
+        let mut e = mk(&[80.0, 3.0, 40.0, 40.0]);
+        normalise_scores(&mut e, ScoreNorm::Auto, 0.3);
+        assert_eq!(e[1].score, 0.0);
+        assert_eq!(e[2].score, 0.75);
+    }
 
     fn d(x: f64, s: f64, i: usize) -> Det {
         Det {

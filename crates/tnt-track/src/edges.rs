@@ -5,12 +5,13 @@
 use tnt_mot::records::PEDESTRIAN;
 use tnt_mot::{BBox, Detection, GtRecord};
 
+use crate::appearance::{track_appearance, Embeddings, TrackAppearance};
 use crate::config::{Matcher, TrackerConfig};
 use crate::graph::{build, window_order};
 use crate::motion::ConstantVelocity;
-use crate::pipeline::{local_detections, tracklet_stage};
+use crate::pipeline::{local_detections, local_indices, tracklet_stage};
 use crate::rng::Rng;
-use crate::tracklet::{associate, NoAppearance, Tracklet};
+use crate::tracklet::{associate, AppearanceSim, NoAppearance, Tracklet};
 use crate::window::{track_features, Placement, TrackFeatures, WindowBatch};
 
 /// What ground truth says a tracklet is.
@@ -118,13 +119,18 @@ pub struct EdgeRound {
     pub features: Vec<TrackFeatures>,
     /// Labelled edges.
     pub edges: Vec<(usize, usize, u8)>,
+    /// Appearance of every tracklet (empty without embeddings).
+    pub appearance: Vec<TrackAppearance>,
 }
 
 /// Generates tracklets from `dets` (frames `first..=last`, renumbered from 1) with `cfg`, after the
-/// round's augmentation, builds the graph and labels its edges with `gt` (same frames).
+/// round's augmentation, builds the graph and labels its edges with `gt` (same frames). With
+/// `emb` (one row per entry of `dets`) the frame-to-frame links are gated by appearance as in
+/// tracking and every tracklet's appearance is kept.
 #[allow(clippy::too_many_arguments)]
 pub fn edge_round(
     dets: &[Detection],
+    emb: Option<&Embeddings>,
     gt: &[GtRecord],
     (first, last): (u32, u32),
     image: (f64, f64),
@@ -141,10 +147,14 @@ pub fn edge_round(
     };
     let jitter = if round == 0 { 0.0 } else { aug.jitter };
     let mut local = local_detections(dets, first, last);
+    let mut idx = local_indices(dets, first, last);
+    let mut keep = Vec::with_capacity(local.len());
     local.retain_mut(|d| {
         if drop > 0.0 && rng.chance(drop) {
+            keep.push(false);
             return false;
         }
+        keep.push(true);
         if jitter > 0.0 {
             let b = d.bbox;
             d.bbox = BBox::new(
@@ -167,7 +177,17 @@ pub fn edge_round(
     let motion = ConstantVelocity {
         frames: cfg.linear_pred_frames,
     };
-    let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, &NoAppearance);
+    let mut k = 0;
+    idx.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    let emb = emb.map(|e| e.select(&idx));
+    let sim: &dyn AppearanceSim = match &emb {
+        Some(e) => e,
+        None => &NoAppearance,
+    };
+    let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim);
     let ids = identities(&stage.tracklets, &local_gt);
     // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).
     let tracklets = stage.path.working(&stage.tracklets).into_owned();
@@ -185,11 +205,16 @@ pub fn edge_round(
             edge_label(ids[a], ids[b]).map(|l| (a, b, l))
         })
         .collect();
+    let appearance = match &emb {
+        Some(e) => tracklets.iter().map(|t| track_appearance(t, e)).collect(),
+        None => Vec::new(),
+    };
     EdgeRound {
         image,
         tracklets,
         features,
         edges,
+        appearance,
     }
 }
 
@@ -309,6 +334,7 @@ mod tests {
         let mut rng = Rng::new(1);
         let r = edge_round(
             &dets,
+            None,
             &g,
             (1, 60),
             (1920.0, 1080.0),

@@ -5,6 +5,7 @@
 //! (five-move greedy search) → [`trajectory`] (interpolation, MOTChallenge records).
 #![warn(missing_docs)]
 
+pub mod appearance;
 pub mod cluster;
 pub mod config;
 pub mod cost;

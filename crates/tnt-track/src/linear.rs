@@ -107,26 +107,34 @@ pub struct LinearModel {
 
 impl LinearModel {
     /// Logit of "same object" for one feature vector.
-    pub fn logit(&self, x: &[f64; N_FEATURES]) -> f64 {
+    pub fn logit(&self, x: &[f64]) -> f64 {
+        debug_assert_eq!(x.len(), self.weights.len());
         let mut z = self.bias;
-        for k in 0..N_FEATURES {
-            z += self.weights[k] * (x[k] - self.mean[k]) / self.std[k];
+        for (k, &v) in x.iter().enumerate() {
+            z += self.weights[k] * (v - self.mean[k]) / self.std[k];
         }
         z
     }
 
-    /// Checks the vectors' lengths and values.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Number of features the model reads.
+    pub fn len(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// Whether the model reads no features.
+    pub fn is_empty(&self) -> bool {
+        self.weights.is_empty()
+    }
+
+    /// Checks the vectors' lengths (`n` features) and values.
+    pub fn validate(&self, n: usize) -> Result<(), String> {
         for (name, v) in [
             ("mean", &self.mean),
             ("std", &self.std),
             ("weights", &self.weights),
         ] {
-            if v.len() != N_FEATURES {
-                return Err(format!(
-                    "`{name}` has {} values, expected {N_FEATURES}",
-                    v.len()
-                ));
+            if v.len() != n {
+                return Err(format!("`{name}` has {} values, expected {n}", v.len()));
             }
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(format!("`{name}` holds a non-finite value"));
@@ -140,7 +148,11 @@ impl LinearModel {
 
     /// Fits by Newton's method (IRLS) with L2 penalty `l2` on the weights; labels 0 = same object.
     /// Samples are weighted so the two classes count equally. Deterministic.
-    pub fn fit(x: &[[f64; N_FEATURES]], labels: &[u8], l2: f64) -> Result<LinearModel, String> {
+    pub fn fit<const N: usize>(
+        x: &[[f64; N]],
+        labels: &[u8],
+        l2: f64,
+    ) -> Result<LinearModel, String> {
         let n = x.len();
         let pos = labels.iter().filter(|&&l| l == 0).count();
         if n == 0 || pos == 0 || pos == n {
@@ -148,29 +160,29 @@ impl LinearModel {
                 "need edges of both classes, got {pos} same-object of {n}"
             ));
         }
-        let mut mean = vec![0.0; N_FEATURES];
-        let mut std = vec![0.0; N_FEATURES];
+        let mut mean = vec![0.0; N];
+        let mut std = vec![0.0; N];
         for r in x {
-            for k in 0..N_FEATURES {
+            for k in 0..N {
                 mean[k] += r[k] / n as f64;
             }
         }
         for r in x {
-            for k in 0..N_FEATURES {
+            for k in 0..N {
                 std[k] += (r[k] - mean[k]).powi(2) / n as f64;
             }
         }
         for s in &mut std {
             *s = s.sqrt().max(1e-6);
         }
-        let d = N_FEATURES + 1;
+        let d = N + 1;
         let wpos = n as f64 / (2.0 * pos as f64);
         let wneg = n as f64 / (2.0 * (n - pos) as f64);
-        let z: Vec<[f64; N_FEATURES + 1]> = x
+        let z: Vec<Vec<f64>> = x
             .iter()
             .map(|r| {
-                let mut v = [1.0; N_FEATURES + 1];
-                for k in 0..N_FEATURES {
+                let mut v = vec![1.0; N + 1];
+                for k in 0..N {
                     v[k + 1] = (r[k] - mean[k]) / std[k];
                 }
                 v
@@ -283,7 +295,7 @@ mod tests {
             y.push((i % 2) as u8);
         }
         let m = LinearModel::fit(&x, &y, 1e-3).unwrap();
-        m.validate().unwrap();
+        m.validate(N_FEATURES).unwrap();
         assert!(
             m.weights[1] < 0.0,
             "a larger error must mean less likely the same: {m:?}"
@@ -291,7 +303,7 @@ mod tests {
         let acc = x
             .iter()
             .zip(&y)
-            .filter(|(r, &l)| (m.logit(r) > 0.0) == (l == 0))
+            .filter(|(r, &l)| (m.logit(*r) > 0.0) == (l == 0))
             .count();
         assert_eq!(acc, 200);
         assert!(LinearModel::fit(&x, &vec![0; 200], 1e-3).is_err());

@@ -5,14 +5,18 @@ use std::time::Instant;
 
 use tnt_mot::{Detection, TrackRecord};
 
+use crate::appearance::{
+    app_features, stacked_cost, track_appearance, Embeddings, TrackAppearance,
+};
 use crate::cluster::{cluster, ClusterStats};
 use crate::config::TrackerConfig;
 use crate::cost::EdgeScorer;
 use crate::detections::prepare;
 use crate::egomotion::{CameraPath, Compensated, EgoOptions};
 use crate::graph::build;
+use crate::linear::LinearModel;
 use crate::motion::MotionModel;
-use crate::tracklet::{generate, AppearanceSim, Tracklet};
+use crate::tracklet::{generate, AppearanceSim, NoAppearance, Tracklet};
 
 /// Sizes and stage timings of one run.
 #[derive(Debug, Clone, Default)]
@@ -49,6 +53,8 @@ pub struct Sequence<'a> {
     pub last: u32,
     /// Image size, for clipping and for normalising TrackletNet features (1920x1080 assumed when absent).
     pub image: Option<(f64, f64)>,
+    /// One appearance embedding per entry of `detections`, when the sequence has images.
+    pub embeddings: Option<&'a Embeddings>,
 }
 
 /// The result of tracking one sequence.
@@ -70,6 +76,33 @@ pub fn local_detections(dets: &[Detection], first: u32, last: u32) -> Vec<Detect
             ..*d
         })
         .collect()
+}
+
+/// Indices into `dets` of the detections [`local_detections`] keeps, in its order.
+pub fn local_indices(dets: &[Detection], first: u32, last: u32) -> Vec<usize> {
+    (0..dets.len())
+        .filter(|&i| dets[i].frame >= first && dets[i].frame <= last)
+        .collect()
+}
+
+/// Replaces each edge's location cost by the appearance model's stacked cost (the edge's first
+/// tracklet is the one that ends first).
+pub fn stack_appearance(
+    tracklets: &[Tracklet],
+    graph: &crate::graph::Graph,
+    emb: &Embeddings,
+    model: &LinearModel,
+    costs: &mut [f64],
+) {
+    use rayon::prelude::*;
+    let app: Vec<TrackAppearance> = tracklets
+        .par_iter()
+        .map(|t| track_appearance(t, emb))
+        .collect();
+    costs.par_iter_mut().zip(&graph.edges).for_each(|(c, &e)| {
+        let (a, b) = crate::graph::window_order(tracklets, e);
+        *c = stacked_cost(model, *c, app_features(&app[a], &app[b]));
+    });
 }
 
 /// What the tracklet stage produces.
@@ -115,17 +148,35 @@ pub fn tracklet_stage(
     }
 }
 
-/// Tracks frames `first..=last` of a sequence as if it began at `first`.
+/// Tracks frames `first..=last` of a sequence as if it began at `first`. With embeddings in `seq`,
+/// frame-to-frame links are gated by `cfg.appearance_gate`, and `app_model` (if given) stacks
+/// appearance similarities on the scorer's edge costs.
 pub fn track(
     seq: &Sequence,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
     motion: &dyn MotionModel,
-    appearance: &dyn AppearanceSim,
+    app_model: Option<&LinearModel>,
 ) -> Result<TrackOutput, String> {
     let len = seq.last + 1 - seq.first;
     let shift = seq.first - 1;
     let local = local_detections(seq.detections, seq.first, seq.last);
+    if let Some(e) = seq.embeddings {
+        if e.len() != seq.detections.len() {
+            return Err(format!(
+                "{} embeddings for {} detections",
+                e.len(),
+                seq.detections.len()
+            ));
+        }
+    }
+    let emb = seq
+        .embeddings
+        .map(|e| e.select(&local_indices(seq.detections, seq.first, seq.last)));
+    let appearance: &dyn AppearanceSim = match &emb {
+        Some(e) => e,
+        None => &NoAppearance,
+    };
     let mut stats = RunStats {
         frames: len,
         ..Default::default()
@@ -142,6 +193,9 @@ pub fn track(
     stats.edges = graph.edges.len();
     let t2 = Instant::now();
     let mut costs = scorer.costs(work, &graph, seq.image.unwrap_or((1920.0, 1080.0)))?;
+    if let (Some(e), Some(m)) = (&emb, app_model) {
+        stack_appearance(work, &graph, e, m, &mut costs);
+    }
     if cfg.edge_offset != 0.0 {
         costs.iter_mut().for_each(|c| *c += cfg.edge_offset);
     }

@@ -1,0 +1,205 @@
+//! Appearance in the tracker: per-detection embeddings (L2-normalised rows), the frame-to-frame
+//! similarity gate, per-tracklet appearance summaries, and the appearance edge model that stacks
+//! embedding similarities on top of a location edge cost.
+
+use crate::linear::LinearModel;
+use crate::tracklet::{AppearanceSim, Tracklet};
+
+/// Boxes at each end of a tracklet averaged into its head and tail appearance.
+pub const END_BOXES: usize = 5;
+
+/// Names of the appearance edge model's features, in order.
+pub const STACK_FEATURES: [&str; 3] = ["location_logit", "app_cos_boundary", "app_cos_mean"];
+
+/// One embedding row per detection, each L2-normalised.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Embeddings {
+    dim: usize,
+    data: Vec<f32>,
+}
+
+fn normalise(v: &mut [f32]) {
+    let n = v.iter().map(|x| x * x).sum::<f32>().sqrt();
+    if n > 0.0 {
+        v.iter_mut().for_each(|x| *x /= n);
+    }
+}
+
+fn dot(a: &[f32], b: &[f32]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum::<f32>() as f64
+}
+
+impl Embeddings {
+    /// Wraps `data` (`rows x dim`, row-major); rows are L2-normalised here.
+    pub fn new(dim: usize, mut data: Vec<f32>) -> Result<Embeddings, String> {
+        if dim == 0 || data.len() % dim != 0 {
+            return Err(format!(
+                "{} values are not a whole number of {dim}-d rows",
+                data.len()
+            ));
+        }
+        if data.iter().any(|x| !x.is_finite()) {
+            return Err("embeddings hold a non-finite value".into());
+        }
+        data.chunks_exact_mut(dim).for_each(normalise);
+        Ok(Embeddings { dim, data })
+    }
+
+    /// Embedding size.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.data.len() / self.dim
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[f32] {
+        &self.data[i * self.dim..(i + 1) * self.dim]
+    }
+
+    /// The rows `idx`, in that order.
+    pub fn select(&self, idx: &[usize]) -> Embeddings {
+        let mut data = Vec::with_capacity(idx.len() * self.dim);
+        for &i in idx {
+            data.extend_from_slice(self.row(i));
+        }
+        Embeddings {
+            dim: self.dim,
+            data,
+        }
+    }
+
+    /// Adds Gaussian noise of standard deviation `sigma` to every value and re-normalises (the
+    /// paper's robustness experiment).
+    pub fn with_noise(&self, sigma: f64, rng: &mut crate::rng::Rng) -> Embeddings {
+        let mut data = self.data.clone();
+        for x in &mut data {
+            *x += (sigma * rng.normal()) as f32;
+        }
+        data.chunks_exact_mut(self.dim).for_each(normalise);
+        Embeddings {
+            dim: self.dim,
+            data,
+        }
+    }
+}
+
+impl AppearanceSim for Embeddings {
+    fn similarity(&self, a: usize, b: usize) -> Option<f64> {
+        (a < self.len() && b < self.len()).then(|| dot(self.row(a), self.row(b)))
+    }
+}
+
+/// A tracklet's appearance: the normalised mean embedding of its first and last [`END_BOXES`]
+/// boxes and of all its boxes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackAppearance {
+    /// Mean of the first boxes.
+    pub head: Vec<f32>,
+    /// Mean of the last boxes.
+    pub tail: Vec<f32>,
+    /// Mean of all boxes.
+    pub mean: Vec<f32>,
+}
+
+/// Summarises tracklet `t` (whose `sources` index `emb`).
+pub fn track_appearance(t: &Tracklet, emb: &Embeddings) -> TrackAppearance {
+    let d = emb.dim();
+    let avg = |idx: &[usize]| {
+        let mut v = vec![0.0f32; d];
+        for &i in idx {
+            v.iter_mut().zip(emb.row(i)).for_each(|(a, b)| *a += b);
+        }
+        normalise(&mut v);
+        v
+    };
+    let n = t.sources.len();
+    let k = END_BOXES.min(n);
+    TrackAppearance {
+        head: avg(&t.sources[..k]),
+        tail: avg(&t.sources[n - k..]),
+        mean: avg(&t.sources),
+    }
+}
+
+/// Appearance features of an edge whose `first` tracklet ends first: cosine of first's tail to
+/// second's head, and of their whole-track means.
+pub fn app_features(first: &TrackAppearance, second: &TrackAppearance) -> [f64; 2] {
+    [
+        dot(&first.tail, &second.head),
+        dot(&first.mean, &second.mean),
+    ]
+}
+
+/// Stacks appearance on a location cost: logit = model([-location_cost, app features]); returns
+/// the new cost `-logit` = log((1-p)/p).
+pub fn stacked_cost(model: &LinearModel, location_cost: f64, app: [f64; 2]) -> f64 {
+    -model.logit(&[-location_cost, app[0], app[1]])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tnt_mot::records::BBox;
+
+    fn track(start: u32, sources: Vec<usize>) -> Tracklet {
+        let n = sources.len();
+        Tracklet {
+            start,
+            boxes: vec![BBox::new(0.0, 0.0, 1.0, 1.0); n],
+            scores: vec![1.0; n],
+            sources,
+        }
+    }
+
+    #[test]
+    fn rows_are_normalised_and_similarity_is_cosine() {
+        let e = Embeddings::new(2, vec![3.0, 4.0, 0.0, 2.0, -1.0, 0.0]).unwrap();
+        assert_eq!(e.len(), 3);
+        assert!((e.row(0)[0] - 0.6).abs() < 1e-6);
+        assert!((e.similarity(0, 1).unwrap() - 0.8).abs() < 1e-6);
+        assert!((e.similarity(0, 2).unwrap() + 0.6).abs() < 1e-6);
+        assert_eq!(e.similarity(0, 3), None);
+        assert!(Embeddings::new(2, vec![1.0; 3]).is_err());
+        assert!(Embeddings::new(2, vec![f32::NAN, 1.0]).is_err());
+        let s = e.select(&[2, 0]);
+        assert_eq!(s.row(1), e.row(0));
+    }
+
+    #[test]
+    fn tracklet_ends_and_features() {
+        // Rows: 0..6 look like person A (x axis), 6..12 like person B (y axis).
+        let mut data = Vec::new();
+        for i in 0..12 {
+            if i < 6 {
+                data.extend([1.0, 0.1 * i as f32]);
+            } else {
+                data.extend([0.1, 1.0]);
+            }
+        }
+        let e = Embeddings::new(2, data).unwrap();
+        let a = track_appearance(&track(1, (0..6).collect()), &e);
+        let same = track_appearance(&track(10, vec![0, 1]), &e);
+        let other = track_appearance(&track(10, (6..12).collect()), &e);
+        let fs = app_features(&a, &same);
+        let fo = app_features(&a, &other);
+        assert!(fs[0] > 0.9 && fs[1] > 0.9, "{fs:?}");
+        assert!(fo[0] < 0.5 && fo[1] < 0.5, "{fo:?}");
+        // The stacked cost prefers the same-looking continuation at equal location cost.
+        let m = LinearModel {
+            mean: vec![0.0; 3],
+            std: vec![1.0; 3],
+            weights: vec![1.0, 2.0, 2.0],
+            bias: -1.0,
+        };
+        assert!(stacked_cost(&m, 0.0, fs) < stacked_cost(&m, 0.0, fo));
+    }
+}
