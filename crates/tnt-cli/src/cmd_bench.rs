@@ -118,22 +118,50 @@ fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
         rayon::current_num_threads(),
         a.repeat
     );
-    let _ = emb.embed_crops(&crops[..CROP_LEN * n.min(emb.batch)]); // warm-up
-    let mut times = Vec::new();
-    let mut out = Vec::new();
-    for _ in 0..a.repeat.max(1) {
-        let t = Instant::now();
-        out = emb.embed_crops(&crops);
-        times.push(t.elapsed().as_secs_f64());
+    let time = |e: &tnt_reid::Embedder| {
+        let _ = e.embed_crops(&crops[..CROP_LEN * n.min(e.batch)]); // warm-up
+        let mut times = Vec::new();
+        let mut out = Vec::new();
+        for _ in 0..a.repeat.max(1) {
+            let t = Instant::now();
+            out = e.embed_crops(&crops);
+            times.push(t.elapsed().as_secs_f64());
+        }
+        times.sort_by(f64::total_cmp);
+        let t = times[times.len() / 2];
+        println!(
+            "network only ({:>11}): {:8.1} crops/s  {:7.1} GFLOP/s  ({:.2} ms per crop)",
+            e.backend(),
+            n as f64 / t,
+            n as f64 * gflop / t,
+            1e3 * t / n as f64
+        );
+        out
+    };
+    let out = time(&emb);
+    if emb.backend() != "burn" {
+        // The fp32 burn network on the same crops, and how close the fast embeddings are to it.
+        let mut reference =
+            tnt_reid::Embedder::with_backend(&weights, &tnt_reid::cpu_device(), false);
+        reference.batch = emb.batch;
+        let r = time(&reference);
+        let cos: Vec<f64> = out
+            .chunks_exact(tnt_reid::DIM)
+            .zip(r.chunks_exact(tnt_reid::DIM))
+            .map(|(x, y)| {
+                x.iter()
+                    .zip(y)
+                    .map(|(a, b)| (*a as f64) * (*b as f64))
+                    .sum()
+            })
+            .collect();
+        let min = cos.iter().copied().fold(f64::INFINITY, f64::min);
+        let mean = cos.iter().sum::<f64>() / cos.len().max(1) as f64;
+        println!(
+            "cosine of {} to fp32 burn: min {min:.6}, mean {mean:.6}",
+            emb.backend()
+        );
     }
-    times.sort_by(f64::total_cmp);
-    let t = times[times.len() / 2];
-    println!(
-        "network only:        {:8.1} crops/s  {:7.1} GFLOP/s  ({:.2} ms per crop)",
-        n as f64 / t,
-        n as f64 * gflop / t,
-        1e3 * t / n as f64
-    );
     // End to end on the frames: decode + crop + network (no cache).
     let sub: Vec<tnt_mot::Detection> = dets.iter().take(a.crops).copied().collect();
     let t0 = Instant::now();

@@ -15,9 +15,12 @@ use crate::weights::{ReidWeights, DIM};
 /// Crops per network batch by default.
 pub const DEFAULT_BATCH: usize = 64;
 
-/// The re-ID network with its batch size and weight fingerprint.
+/// The re-ID network with its batch size and weight fingerprint. On CPUs with AVX-512 BF16 it runs
+/// the bf16 [`crate::FastNet`] unless the burn network is asked for (`TNT_REID_BACKEND=burn`).
 pub struct Embedder {
     net: ReidNet,
+    #[cfg(target_arch = "x86_64")]
+    fast: Option<crate::fast::FastNet>,
     /// Crops per forward pass.
     pub batch: usize,
     fingerprint: u64,
@@ -41,13 +44,45 @@ pub fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
 }
 
 impl Embedder {
-    /// An embedder for `weights` on `device`.
+    /// An embedder for `weights` on `device` (the bf16 CPU network when available, unless
+    /// `TNT_REID_BACKEND=burn`).
     pub fn new(weights: &ReidWeights, device: &burn::tensor::Device) -> Embedder {
+        let burn_only = std::env::var("TNT_REID_BACKEND").is_ok_and(|v| v == "burn");
+        Self::with_backend(weights, device, !burn_only)
+    }
+
+    /// An embedder that uses the bf16 CPU network if `fast` and the CPU supports it, else burn.
+    pub fn with_backend(
+        weights: &ReidWeights,
+        device: &burn::tensor::Device,
+        fast: bool,
+    ) -> Embedder {
+        let _ = fast;
         Embedder {
             net: ReidNet::new(weights, device),
+            #[cfg(target_arch = "x86_64")]
+            fast: if fast {
+                crate::fast::FastNet::new(weights)
+            } else {
+                None
+            },
             batch: DEFAULT_BATCH,
             fingerprint: weights.fingerprint(),
         }
+    }
+
+    /// Which network runs: `"bf16-avx512"` or `"burn"`.
+    pub fn backend(&self) -> &'static str {
+        #[cfg(target_arch = "x86_64")]
+        if self.fast.is_some() {
+            return "bf16-avx512";
+        }
+        "burn"
+    }
+
+    /// A fingerprint of the weights and the numerics (part of the cache key).
+    fn key(&self) -> u64 {
+        self.fingerprint ^ u64::from(self.backend() != "burn")
     }
 
     /// Embeds `crops.len() / CROP_LEN` normalised crops in batches: `n x 512`.
@@ -55,7 +90,13 @@ impl Embedder {
         let n = crops.len() / CROP_LEN;
         let mut out = Vec::with_capacity(n * DIM);
         for chunk in crops.chunks(self.batch.max(1) * CROP_LEN) {
-            out.extend(self.net.embed(chunk, chunk.len() / CROP_LEN));
+            let k = chunk.len() / CROP_LEN;
+            #[cfg(target_arch = "x86_64")]
+            if let Some(f) = &self.fast {
+                out.extend(f.embed(chunk, k));
+                continue;
+            }
+            out.extend(self.net.embed(chunk, k));
         }
         out
     }
@@ -144,7 +185,7 @@ impl Embedder {
                 len,
             ));
         }
-        let key = cache::cache_key(&det_bytes, &images, self.fingerprint);
+        let key = cache::cache_key(&det_bytes, &images, self.key());
         let stem = det_path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())

@@ -14,11 +14,15 @@ pub mod cache;
 pub mod crop;
 mod embed;
 mod error;
+#[cfg(target_arch = "x86_64")]
+mod fast;
 mod net;
 mod weights;
 
 pub use embed::{decode, has_images, Embedder, DEFAULT_BATCH};
 pub use error::{ReidError, Result};
+#[cfg(target_arch = "x86_64")]
+pub use fast::FastNet;
 pub use net::ReidNet;
 pub use weights::{
     blocks, conv_list, torch_tensors, BlockSpec, ConvSpec, ConvWeights, RawTensors, ReidWeights,

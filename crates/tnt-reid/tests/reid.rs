@@ -145,8 +145,15 @@ fn embeddings_agree_with_the_numpy_oracle_on_real_crops() {
     let crops = real_crops(12);
     let n = crops.len() / CROP_LEN;
     assert!(n >= 8, "{n} crops");
-    let ours = Embedder::new(&weights(), &tnt_reid::cpu_device()).embed_crops(&crops);
+    let w = weights();
+    let dev = tnt_reid::cpu_device();
+    let burn = Embedder::with_backend(&w, &dev, false);
+    assert_eq!(burn.backend(), "burn");
+    let ours = burn.embed_crops(&crops);
     assert_eq!(ours.len(), n * DIM);
+    // The bf16 CPU network, where this CPU has AVX-512 BF16 (it must stay within cosine 0.999).
+    let fast = Embedder::with_backend(&w, &dev, true);
+    let fast_emb = (fast.backend() != "burn").then(|| fast.embed_crops(&crops));
     // The oracle reads the checkpoint's raw, unfolded tensors.
     let dir = tempfile::tempdir().unwrap();
     let raw = tnt_reid::torch_tensors(&checkpoint()).unwrap();
@@ -202,7 +209,21 @@ fn embeddings_agree_with_the_numpy_oracle_on_real_crops() {
         );
         worst = worst.min(c);
     }
-    assert!(worst >= 0.9999, "worst cosine to the NumPy oracle {worst}");
+    assert!(
+        worst >= 0.9999,
+        "worst cosine of fp32 burn to the NumPy oracle {worst}"
+    );
+    if let Some(f) = &fast_emb {
+        let worst = (0..n)
+            .map(|i| cosine(&f[i * DIM..(i + 1) * DIM], &theirs[i * DIM..(i + 1) * DIM]))
+            .fold(1.0f64, f64::min);
+        assert!(
+            worst >= 0.999,
+            "worst cosine of the bf16 network to the NumPy oracle {worst}"
+        );
+    } else {
+        eprintln!("note: this CPU lacks AVX-512 BF16; only the burn network was checked");
+    }
     // And the embeddings are informative: different people are not all the same vector.
     let c01 = cosine(&ours[..DIM], &ours[DIM..2 * DIM]);
     assert!(c01 < 0.99, "two different crops embed alike: {c01}");

@@ -1,0 +1,354 @@
+//! A fast CPU forward pass of the re-ID network for x86-64 with AVX-512 BF16: every convolution is
+//! an im2col GEMM whose operands are rounded to bfloat16 and multiplied with `vdpbf16ps` (two
+//! multiply-adds per 32-bit lane, fp32 accumulation), activations kept channel-last. Twice the
+//! arithmetic rate of fp32 FMA on the same registers; embeddings stay within cosine 0.999 of the
+//! fp32 network (checked by the tests). [`FastNet::new`] returns `None` on CPUs without the
+//! instructions, where the burn network is used instead.
+
+use rayon::prelude::*;
+
+use crate::weights::{blocks, ConvSpec, ConvWeights, ReidWeights, CROP_H, CROP_W, DIM};
+
+/// Output pixels per micro-kernel call.
+const MR: usize = 12;
+/// Output channels per micro-kernel call (two 16-lane registers).
+const NR: usize = 32;
+
+/// Rounds an f32 to bfloat16 (round to nearest even).
+#[inline]
+fn bf16(x: f32) -> u16 {
+    let b = x.to_bits();
+    if x.is_nan() {
+        return 0x7fc0;
+    }
+    ((b + 0x7fff + ((b >> 16) & 1)) >> 16) as u16
+}
+
+/// A convolution packed for the kernel: weights as bf16 pairs `[cout / NR][kpairs][NR]`.
+struct Packed {
+    spec: ConvSpec,
+    kpairs: usize,
+    w: Vec<u32>,
+    bias: Vec<f32>,
+}
+
+impl Packed {
+    fn new(c: &ConvWeights) -> Packed {
+        let s = c.spec;
+        assert_eq!(s.cout % NR, 0, "output channels must be a multiple of {NR}");
+        let k = s.k * s.k * s.cin;
+        let kpairs = k.div_ceil(2);
+        // Flattened K order: (ky, kx, c), as im2col writes rows.
+        let wk = |o: usize, kk: usize| -> u16 {
+            if kk >= k {
+                return 0;
+            }
+            let (tap, ci) = (kk / s.cin, kk % s.cin);
+            let (ky, kx) = (tap / s.k, tap % s.k);
+            bf16(c.weight[((o * s.cin + ci) * s.k + ky) * s.k + kx])
+        };
+        let tiles = s.cout / NR;
+        let mut w = vec![0u32; tiles * kpairs * NR];
+        for t in 0..tiles {
+            for p in 0..kpairs {
+                for j in 0..NR {
+                    let o = t * NR + j;
+                    w[(t * kpairs + p) * NR + j] =
+                        wk(o, 2 * p) as u32 | (wk(o, 2 * p + 1) as u32) << 16;
+                }
+            }
+        }
+        Packed {
+            spec: s,
+            kpairs,
+            w,
+            bias: c.bias.clone(),
+        }
+    }
+}
+
+/// Channel-last activations of `n` images.
+struct Act {
+    h: usize,
+    w: usize,
+    c: usize,
+    data: Vec<f32>,
+}
+
+/// The kernel: `acc[r][..] = sum_p a[r][p] * w[p][..]` for MR rows (row stride `lda` pairs) and NR
+/// channels, written to `out` rows (stride `ldo`) with bias and, if not null, the residual rows
+/// `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows.
+#[target_feature(enable = "avx512f,avx512bf16")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel(
+    kpairs: usize,
+    a: *const u32,
+    lda: usize,
+    w: *const u32,
+    bias: *const f32,
+    out: *mut f32,
+    ldo: usize,
+    rows: usize,
+    res: *const f32,
+    relu: bool,
+) {
+    use std::arch::x86_64::*;
+    let mut acc = [[_mm512_setzero_ps(); 2]; MR];
+    let mut rp = [a; MR];
+    for (r, p) in rp.iter_mut().enumerate() {
+        // Rows past `rows` re-read the last valid row; their results are not stored.
+        *p = a.add(r.min(rows - 1) * lda);
+    }
+    for p in 0..kpairs {
+        let w0 =
+            std::mem::transmute::<__m512i, __m512bh>(_mm512_loadu_si512(w.add(p * NR) as *const _));
+        let w1 = std::mem::transmute::<__m512i, __m512bh>(_mm512_loadu_si512(
+            w.add(p * NR + 16) as *const _
+        ));
+        for (accr, ap) in acc.iter_mut().zip(&rp) {
+            let x = std::mem::transmute::<__m512i, __m512bh>(_mm512_set1_epi32(*ap.add(p) as i32));
+            accr[0] = _mm512_dpbf16_ps(accr[0], x, w0);
+            accr[1] = _mm512_dpbf16_ps(accr[1], x, w1);
+        }
+    }
+    let b0 = _mm512_loadu_ps(bias);
+    let b1 = _mm512_loadu_ps(bias.add(16));
+    let zero = _mm512_setzero_ps();
+    for (r, accr) in acc.iter().enumerate().take(rows) {
+        let o = out.add(r * ldo);
+        let mut v0 = _mm512_add_ps(accr[0], b0);
+        let mut v1 = _mm512_add_ps(accr[1], b1);
+        if !res.is_null() {
+            v0 = _mm512_add_ps(v0, _mm512_loadu_ps(res.add(r * ldo)));
+            v1 = _mm512_add_ps(v1, _mm512_loadu_ps(res.add(r * ldo + 16)));
+        }
+        if relu {
+            v0 = _mm512_max_ps(v0, zero);
+            v1 = _mm512_max_ps(v1, zero);
+        }
+        _mm512_storeu_ps(o, v0);
+        _mm512_storeu_ps(o.add(16), v1);
+    }
+}
+
+/// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (channel-last f32) by `pc`;
+/// output channel-last f32.
+fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
+    let s = pc.spec;
+    let (ho, wo) = (
+        (x.h + 2 * s.pad() - s.k) / s.stride + 1,
+        (x.w + 2 * s.pad() - s.k) / s.stride + 1,
+    );
+    let m = n * ho * wo;
+    let cout = s.cout;
+    let mut out = vec![0.0f32; m * cout];
+    let kpairs = pc.kpairs;
+    let even = x.c % 2 == 0;
+    // bf16 copy of the input: channel pairs as u32 (even channel counts), else single u16s.
+    let (xp, xs): (Vec<u32>, Vec<u16>) = if even {
+        (
+            x.data
+                .par_chunks_exact(2)
+                .map(|q| bf16(q[0]) as u32 | (bf16(q[1]) as u32) << 16)
+                .collect(),
+            Vec::new(),
+        )
+    } else {
+        (Vec::new(), x.data.iter().map(|&v| bf16(v)).collect())
+    };
+    // Rows per parallel chunk: about 256 KB of A, a multiple of MR.
+    let chunk_blocks = ((256 * 1024) / (kpairs * MR * 4)).clamp(1, 64);
+    let chunk_rows = chunk_blocks * MR;
+    let pad = s.pad() as isize;
+    out.par_chunks_mut(chunk_rows * cout)
+        .enumerate()
+        .for_each(|(ci, out_chunk)| {
+            let m0 = ci * chunk_rows;
+            let rows = (m - m0).min(chunk_rows);
+            // im2col, row-major [row][kpair]; out-of-image taps stay zero.
+            let mut a = vec![0u32; rows * kpairs];
+            let mut tmp = vec![0u16; 2 * kpairs];
+            for r in 0..rows {
+                let mi = m0 + r;
+                let (img, rem) = (mi / (ho * wo), mi % (ho * wo));
+                let (oy, ox) = (rem / wo, rem % wo);
+                let arow = &mut a[r * kpairs..(r + 1) * kpairs];
+                if !even {
+                    tmp.iter_mut().for_each(|v| *v = 0);
+                }
+                for ky in 0..s.k {
+                    let iy = (oy * s.stride + ky) as isize - pad;
+                    if iy < 0 || iy >= x.h as isize {
+                        continue;
+                    }
+                    for kx in 0..s.k {
+                        let ix = (ox * s.stride + kx) as isize - pad;
+                        if ix < 0 || ix >= x.w as isize {
+                            continue;
+                        }
+                        let px = (img * x.h + iy as usize) * x.w + ix as usize;
+                        let tap = ky * s.k + kx;
+                        if even {
+                            let h = x.c / 2;
+                            arow[tap * h..(tap + 1) * h].copy_from_slice(&xp[px * h..(px + 1) * h]);
+                        } else {
+                            tmp[tap * x.c..(tap + 1) * x.c]
+                                .copy_from_slice(&xs[px * x.c..(px + 1) * x.c]);
+                        }
+                    }
+                }
+                if !even {
+                    for (p, v) in arow.iter_mut().enumerate() {
+                        *v = tmp[2 * p] as u32 | (tmp[2 * p + 1] as u32) << 16;
+                    }
+                }
+            }
+            for t in 0..cout / NR {
+                let wt = &pc.w[t * kpairs * NR..(t + 1) * kpairs * NR];
+                for r0 in (0..rows).step_by(MR) {
+                    // SAFETY: FastNet is only built when the CPU has avx512f and avx512bf16; the
+                    // kernel reads rows r0..r0+MR (clamped to `rows`) of `a`, one weight tile, and
+                    // writes min(MR, rows - r0) rows of `out_chunk`.
+                    unsafe {
+                        kernel(
+                            kpairs,
+                            a.as_ptr().add(r0 * kpairs),
+                            kpairs,
+                            wt.as_ptr(),
+                            pc.bias.as_ptr().add(t * NR),
+                            out_chunk.as_mut_ptr().add(r0 * cout + t * NR),
+                            cout,
+                            (rows - r0).min(MR),
+                            res.map_or(std::ptr::null(), |r| {
+                                r.data.as_ptr().add((m0 + r0) * cout + t * NR)
+                            }),
+                            relu,
+                        );
+                    }
+                }
+            }
+        });
+    Act {
+        h: ho,
+        w: wo,
+        c: cout,
+        data: out,
+    }
+}
+
+fn maxpool3s2(x: &Act, n: usize) -> Act {
+    let (ho, wo) = ((x.h - 1) / 2 + 1, (x.w - 1) / 2 + 1);
+    let c = x.c;
+    let mut out = vec![f32::NEG_INFINITY; n * ho * wo * c];
+    out.par_chunks_mut(ho * wo * c)
+        .enumerate()
+        .for_each(|(img, o)| {
+            for oy in 0..ho {
+                for ox in 0..wo {
+                    let dst = &mut o[(oy * wo + ox) * c..][..c];
+                    for ky in 0..3 {
+                        let iy = (2 * oy + ky) as isize - 1;
+                        if iy < 0 || iy >= x.h as isize {
+                            continue;
+                        }
+                        for kx in 0..3 {
+                            let ix = (2 * ox + kx) as isize - 1;
+                            if ix < 0 || ix >= x.w as isize {
+                                continue;
+                            }
+                            let src =
+                                &x.data[((img * x.h + iy as usize) * x.w + ix as usize) * c..][..c];
+                            dst.iter_mut().zip(src).for_each(|(d, &s)| *d = d.max(s));
+                        }
+                    }
+                }
+            }
+        });
+    Act {
+        h: ho,
+        w: wo,
+        c,
+        data: out,
+    }
+}
+
+struct FastBlock {
+    conv1: Packed,
+    conv2: Packed,
+    down: Option<Packed>,
+}
+
+/// The re-ID network on AVX-512 BF16 (see the module docs).
+pub struct FastNet {
+    stem: Packed,
+    blocks: Vec<FastBlock>,
+}
+
+impl FastNet {
+    /// Packs the weights; `None` when this CPU lacks AVX-512 BF16.
+    pub fn new(w: &ReidWeights) -> Option<FastNet> {
+        if !(std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bf16"))
+        {
+            return None;
+        }
+        let p = |name: &str| Packed::new(&w.convs[name]);
+        Some(FastNet {
+            stem: p("stem"),
+            blocks: blocks()
+                .iter()
+                .map(|b| FastBlock {
+                    conv1: p(&format!("{}.conv1", b.name)),
+                    conv2: p(&format!("{}.conv2", b.name)),
+                    down: b.down.map(|_| p(&format!("{}.down", b.name))),
+                })
+                .collect(),
+        })
+    }
+
+    /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
+    pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
+        let plane = CROP_H * CROP_W;
+        assert_eq!(crops.len(), n * 3 * plane, "crop buffer size");
+        if n == 0 {
+            return Vec::new();
+        }
+        // Channel-major to channel-last.
+        let mut data = vec![0.0f32; n * plane * 3];
+        data.par_chunks_mut(plane * 3)
+            .zip(crops.par_chunks(plane * 3))
+            .for_each(|(d, c)| {
+                for px in 0..plane {
+                    for ch in 0..3 {
+                        d[px * 3 + ch] = c[ch * plane + px];
+                    }
+                }
+            });
+        let x = Act {
+            h: CROP_H,
+            w: CROP_W,
+            c: 3,
+            data,
+        };
+        let x = conv(&x, n, &self.stem, None, true);
+        let mut x = maxpool3s2(&x, n);
+        for b in &self.blocks {
+            let y = conv(&x, n, &b.conv1, None, true);
+            let s = b.down.as_ref().map(|d| conv(&x, n, d, None, false));
+            x = conv(&y, n, &b.conv2, Some(s.as_ref().unwrap_or(&x)), true);
+        }
+        // Global average pool and L2 normalisation.
+        let hw = x.h * x.w;
+        let mut out = vec![0.0f32; n * DIM];
+        for img in 0..n {
+            let o = &mut out[img * DIM..(img + 1) * DIM];
+            for px in 0..hw {
+                let src = &x.data[(img * hw + px) * x.c..][..x.c];
+                o.iter_mut().zip(src).for_each(|(a, &b)| *a += b);
+            }
+            let norm = o.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
+            o.iter_mut().for_each(|v| *v /= norm);
+        }
+        out
+    }
+}
