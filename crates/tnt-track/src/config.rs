@@ -70,6 +70,9 @@ pub struct TrackerConfig {
     pub linear_pred_frames: usize,
     /// Minimum appearance cosine similarity for a frame-to-frame match (used when embeddings exist).
     pub appearance_gate: f64,
+    /// Gaussian noise (standard deviation per embedding value, seed 0) added to the embeddings
+    /// before tracking, for the paper's robustness experiment; 0 = off.
+    pub appearance_noise: f64,
     /// Drop tracklets shorter than this ...
     pub min_len: usize,
     /// ... unless their best detection score is at least this.
@@ -140,7 +143,8 @@ impl Default for TrackerConfig {
             iou_thresh: 0.5,
             matcher: Matcher::Greedy,
             linear_pred_frames: 5,
-            appearance_gate: 0.6,
+            appearance_gate: 0.0,
+            appearance_noise: 0.0,
             min_len: 5,
             min_len_score: 1.0,
             max_gap: 90,

@@ -170,9 +170,14 @@ pub fn track(
             ));
         }
     }
-    let emb = seq
-        .embeddings
-        .map(|e| e.select(&local_indices(seq.detections, seq.first, seq.last)));
+    let emb = seq.embeddings.map(|e| {
+        let e = e.select(&local_indices(seq.detections, seq.first, seq.last));
+        if cfg.appearance_noise > 0.0 {
+            e.with_noise(cfg.appearance_noise, &mut crate::rng::Rng::new(0))
+        } else {
+            e
+        }
+    });
     let appearance: &dyn AppearanceSim = match &emb {
         Some(e) => e,
         None => &NoAppearance,
