@@ -17,6 +17,56 @@ pub enum BenchCmd {
     /// Time re-ID embedding: crops/s of the network alone (batched real crops) and of decoding +
     /// cropping + network on a sequence's frames, with GFLOP/s.
     Embed(BenchEmbedArgs),
+    /// Time TrackletNet scoring (pairs/s, MAC per pair) for the `fast` and `paper` configurations
+    /// at several appearance-row counts d.
+    Trackletnet(BenchNetArgs),
+}
+
+/// Arguments of `tnt bench trackletnet`.
+#[derive(Args, Debug)]
+pub struct BenchNetArgs {
+    /// Appearance rows to measure, comma-separated (0 = location only, 512 = the full embedding).
+    #[arg(long, value_delimiter = ',', default_value = "0,16,64,512")]
+    pub rows: Vec<usize>,
+    /// Pairs per forward pass.
+    #[arg(long, default_value_t = 256)]
+    pub batch: usize,
+    /// Timed passes.
+    #[arg(long, default_value_t = 3)]
+    pub passes: usize,
+}
+
+fn bench_net(a: BenchNetArgs) -> Result<()> {
+    println!(
+        "tnt bench trackletnet: batch {}, {} timed passes, {} threads",
+        a.batch,
+        a.passes,
+        rayon::current_num_threads()
+    );
+    for (name, make) in [
+        (
+            "fast",
+            tnt_nn::TrackletNetConfig::fast as fn(usize) -> tnt_nn::TrackletNetConfig,
+        ),
+        ("paper", tnt_nn::TrackletNetConfig::paper),
+    ] {
+        for &d in &a.rows {
+            let cfg = make(d);
+            // The paper network's 512-row branch is slow; fewer pairs keep the run short.
+            let batch = if name == "paper" && d > 64 {
+                a.batch.min(16)
+            } else {
+                a.batch
+            };
+            let pps = tnt_nn::bench_pairs_per_second(&cfg, batch, a.passes);
+            println!(
+                "{name:>5} d={d:<4} {:>10.1} pairs/s  {:>8.3} GMAC/pair",
+                pps,
+                cfg.macs_per_pair() as f64 / 1e9
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Arguments of `tnt bench embed`.
@@ -295,6 +345,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Eval(a) => a,
         BenchCmd::Track(a) => return bench_track(a),
         BenchCmd::Embed(a) => return bench_embed(a),
+        BenchCmd::Trackletnet(a) => return bench_net(a),
     };
     let seqs = tnt_mot::discover(&a.gt, None)?;
     let opts = EvalOptions {

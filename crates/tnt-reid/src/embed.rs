@@ -119,19 +119,22 @@ impl Embedder {
                 _ => frames.push((dets[i].frame, vec![i])),
             }
         }
-        let mut out = vec![0.0f32; dets.len() * DIM];
-        let mut done = 0usize;
+        // Groups of whole frames holding about one batch of crops each.
+        let mut groups: Vec<std::ops::Range<usize>> = Vec::new();
         let mut k = 0;
         while k < frames.len() {
-            // Frames until a batch is full.
             let mut end = k;
             let mut n = 0;
             while end < frames.len() && (n < self.batch || end == k) {
                 n += frames[end].1.len();
                 end += 1;
             }
-            let group = &frames[k..end];
-            let crops: Vec<Vec<f32>> = group
+            groups.push(k..end);
+            k = end;
+        }
+        // Decoding + cropping one group's frames (in parallel).
+        let crops_of = |g: &std::ops::Range<usize>| -> Result<Vec<f32>> {
+            let parts: Vec<Vec<f32>> = frames[g.clone()]
                 .par_iter()
                 .map(|(f, idx)| -> Result<Vec<f32>> {
                     let (w, h, rgb) = decode(&seq.image_path(*f))?;
@@ -143,15 +146,27 @@ impl Embedder {
                     Ok(c)
                 })
                 .collect::<Result<_>>()?;
-            let flat: Vec<f32> = crops.concat();
-            let emb = self.embed_crops(&flat);
-            let rows = group.iter().flat_map(|(_, idx)| idx.iter().copied());
+            Ok(parts.concat())
+        };
+        let mut out = vec![0.0f32; dets.len() * DIM];
+        let mut done = 0usize;
+        // The next group is decoded while the network embeds the current one.
+        let mut pending = groups.first().map(&crops_of).transpose()?;
+        for (gi, g) in groups.iter().enumerate() {
+            let flat = pending.take().unwrap_or_default();
+            let (emb, next) = rayon::join(
+                || self.embed_crops(&flat),
+                || groups.get(gi + 1).map(&crops_of).transpose(),
+            );
+            pending = next?;
+            let rows = frames[g.clone()]
+                .iter()
+                .flat_map(|(_, idx)| idx.iter().copied());
             for (r, i) in emb.chunks_exact(DIM).zip(rows) {
                 out[i * DIM..(i + 1) * DIM].copy_from_slice(r);
             }
-            done += n;
+            done += flat.len() / CROP_LEN;
             progress(done);
-            k = end;
         }
         Ok(out)
     }
