@@ -60,9 +60,9 @@ fn bench_net(a: BenchNetArgs) -> Result<()> {
             };
             let pps = tnt_nn::bench_pairs_per_second(&cfg, batch, a.passes);
             println!(
-                "{name:>5} d={d:<4} {:>10.1} pairs/s  {:>8.3} GMAC/pair",
+                "{name:>5} d={d:<4} {:>10.1} pairs/s  {:>10.3} MMAC/pair",
                 pps,
-                cfg.macs_per_pair() as f64 / 1e9
+                cfg.macs_per_pair() as f64 / 1e6
             );
         }
     }

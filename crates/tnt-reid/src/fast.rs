@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::weights::{blocks, ConvSpec, ConvWeights, ReidWeights, CROP_H, CROP_W, DIM};
 
 /// Output pixels per micro-kernel call.
-const MR: usize = 12;
+const MR: usize = 14;
 /// Output channels per micro-kernel call (two 16-lane registers).
 const NR: usize = 32;
 
