@@ -1,4 +1,4 @@
-//! `tnt train`: train TrackletNet on ground-truth trajectories (first halves of MOT17 by default).
+//! `tnt train`: train TrackletNet on ground-truth trajectories, or fit the linear location and appearance edge models on the tracker's own labelled edges (first halves by default).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -28,8 +28,9 @@ pub struct TrainArgs {
     /// Output model file (safetensors with the configuration inside).
     #[arg(long)]
     pub out: PathBuf,
-    /// Model: `fast` (our TrackletNet), `paper` (the original TrackletNet) or `linear` (a logistic
-    /// model over pair features, fitted on the tracker's own edges; written as TOML).
+    /// Model: `fast` (our TrackletNet), `paper` (the original TrackletNet), `linear` (a logistic
+    /// model over pair features, fitted on the tracker's own edges; written as TOML) or `appearance`
+    /// (embedding cosines stacked on the linear model's logit; needs frame images and a re-ID model).
     #[arg(long, default_value = "fast")]
     pub arch: String,
     /// Frames whose ground truth trains the model.

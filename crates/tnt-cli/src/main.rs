@@ -34,7 +34,7 @@ enum Cmd {
     Demo(cmd_demo::DemoArgs),
     /// Track MOTChallenge sequences: detections in, <SEQ>.txt trajectories out.
     Track(cmd_track::TrackArgs),
-    /// Train TrackletNet on ground-truth trajectories.
+    /// Train an edge model: TrackletNet (fast/paper), the linear location model or the appearance model.
     Train(cmd_train::TrainArgs),
     /// Score tracker results against ground truth with HOTA, CLEAR MOT and Identity (TrackEval-exact).
     Eval(cmd_eval::EvalArgs),
