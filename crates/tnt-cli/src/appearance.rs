@@ -14,8 +14,8 @@ use tnt_track::linear::LinearModel;
 pub const REID_FILE: &str = "reid-market1501.safetensors";
 
 /// The shipped appearance edge model (`models/edge-appearance.toml`), fitted by
-/// `tnt train ../shared/data/MOT15/train/PETS09-S2L1 --arch appearance --seed 0 --out models/edge-appearance.toml`
-/// (PETS09-S2L1 frames 1-397, real embeddings).
+/// `TNT_REID_BACKEND=burn tnt train ../shared/data/MOT15/train/PETS09-S2L1 --arch appearance --seed 0 --edge-rounds 1 --reid-model ../shared/models/deepsort-reid-market1501.t7 --out models/edge-appearance.toml`
+/// (PETS09-S2L1 frames 1-397, fp32 embeddings; the bf16 default backend refits it within 1e-3).
 pub const DEFAULT_APP_MODEL: &str = include_str!("../../../models/edge-appearance.toml");
 
 /// When to use appearance.

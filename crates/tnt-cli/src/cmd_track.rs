@@ -66,22 +66,7 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
     match cfg.cost {
         CostKind::Motion => Ok(Box::new(MotionCost { cfg: cfg.clone() })),
         CostKind::Linear => {
-            let model = match model {
-                Some(path) => {
-                    let text = std::fs::read_to_string(path)
-                        .with_context(|| format!("reading {}", path.display()))?;
-                    crate::nn::linear_from_toml(
-                        &text,
-                        &path.display().to_string(),
-                        &tnt_track::linear::FEATURE_NAMES,
-                    )?
-                }
-                None => crate::nn::linear_from_toml(
-                    crate::nn::DEFAULT_LINEAR,
-                    "built-in linear model",
-                    &tnt_track::linear::FEATURE_NAMES,
-                )?,
-            };
+            let model = crate::nn::linear_model(model)?;
             Ok(Box::new(tnt_track::linear::LinearCost {
                 model,
                 cfg: cfg.clone(),

@@ -8,7 +8,7 @@ use clap::Args;
 use tnt_mot::FrameSel;
 use tnt_nn::{roc_auc, TrackletNetConfig, TrainConfig, Trainer};
 use tnt_track::edges::{edge_round, EdgeAugment, EdgePool, EdgeRound};
-use tnt_track::linear::{edge_features, LinearModel, FEATURE_NAMES, N_FEATURES};
+use tnt_track::linear::{edge_features, LinearModel, FEATURE_NAMES};
 use tnt_track::rng::Rng;
 use tnt_track::training::{train_seq, PairSampler, SamplerConfig, TrainSeq};
 
@@ -96,6 +96,7 @@ pub struct TrainArgs {
 
 /// One sequence's inputs, read once and shared by every pair source.
 struct SeqData {
+    seq: tnt_mot::SeqDir,
     len: u32,
     image: (f64, f64),
     gt: Vec<tnt_mot::GtRecord>,
@@ -104,23 +105,23 @@ struct SeqData {
     emb: Option<tnt_track::appearance::Embeddings>,
 }
 
-/// Reads every sequence's ground truth and detections (`--det`).
-fn load(a: &TrainArgs) -> Result<Vec<SeqData>> {
+/// Reads every sequence's ground truth and detections (`--det`, scores normalised as `cfg` says).
+fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
     use rayon::prelude::*;
     let seqs = tnt_mot::discover(&a.data, None)?;
-    seqs.par_iter()
-        .map(|s| {
-            let len = s.info.seq_length;
-            let (gt, _) = tnt_mot::records::load_gt(&s.gt_path(), None, Some(len))?;
-            let mut dets = tnt_mot::records::load_detections(&s.dir.join(&a.det), Some(len))?;
-            let c = crate::settings::load(a.config.as_deref(), &a.set)?;
-            tnt_track::detections::normalise_scores(&mut dets, c.score_norm, c.rank_floor);
-            let image = s
+    seqs.into_par_iter()
+        .map(|seq| {
+            let len = seq.info.seq_length;
+            let (gt, _) = tnt_mot::records::load_gt(&seq.gt_path(), None, Some(len))?;
+            let mut dets = tnt_mot::records::load_detections(&seq.dir.join(&a.det), Some(len))?;
+            tnt_track::detections::normalise_scores(&mut dets, cfg.score_norm, cfg.rank_floor);
+            let image = seq
                 .info
                 .image_size()
                 .map(|(w, h)| (w as f64, h as f64))
                 .unwrap_or((1920.0, 1080.0));
             Ok(SeqData {
+                seq,
                 len,
                 image,
                 gt,
@@ -190,25 +191,60 @@ fn sequences(a: &TrainArgs, data: &[SeqData], frames: FrameSel) -> Result<Vec<Tr
     Ok(out)
 }
 
-/// Features and labels of every edge of a pool.
-fn edge_matrix(
+/// Features (`feat(round, first, second)`) and labels of every edge of a pool.
+fn edge_matrix<const N: usize>(
     pool: &EdgePool,
-    cfg: &tnt_track::TrackerConfig,
-) -> (Vec<[f64; N_FEATURES]>, Vec<u8>) {
+    feat: impl Fn(&EdgeRound, usize, usize) -> [f64; N],
+) -> (Vec<[f64; N]>, Vec<u8>) {
     let mut x = Vec::new();
     let mut y = Vec::new();
     for r in pool.rounds() {
         for &(i, j, l) in &r.edges {
-            x.push(edge_features(
-                &r.tracklets[i],
-                &r.tracklets[j],
-                cfg,
-                r.image.1,
-            ));
+            x.push(feat(r, i, j));
             y.push(l);
         }
     }
     (x, y)
+}
+
+/// Fits a class-balanced logistic edge model (`what`) with the link prior on the edges of
+/// `--frames` and reports it, and `baseline` if given, on those and on the `--val-frames` edges.
+fn fit_edge_model<const N: usize>(
+    a: &TrainArgs,
+    data: &[SeqData],
+    cfg: &tnt_track::TrackerConfig,
+    what: &str,
+    feat: impl Fn(&EdgeRound, usize, usize) -> [f64; N],
+    baseline: Option<(&str, &dyn Fn(&[f64; N]) -> f64)>,
+) -> Result<LinearModel> {
+    let pool = edge_pool(data, cfg, a.frames, a.edge_rounds, a.seed)?;
+    let (x, y) = edge_matrix(&pool, &feat);
+    let (s, d) = pool.counts();
+    eprintln!(
+        "fitting the {what} on {} edges of {} ({s} same-object, {d} two-object; {} rounds)",
+        x.len(),
+        a.frames,
+        a.edge_rounds
+    );
+    let mut model = LinearModel::fit(&x, &y, a.l2).map_err(anyhow::Error::msg)?;
+    model.bias += a.link_prior;
+    let val = edge_pool(data, cfg, a.val_frames, 1, a.seed)?;
+    let (vx, vy) = edge_matrix(&val, &feat);
+    for (set, x, y) in [
+        ("train edges".to_string(), &x, &y),
+        (format!("val edges ({})", a.val_frames), &vx, &vy),
+    ] {
+        match baseline {
+            Some((name, base)) => {
+                report_edges(&format!("{set}, {name}"), x, y, base);
+                report_edges(&format!("{set}, with appearance"), x, y, &|r| {
+                    model.logit(r)
+                });
+            }
+            None => report_edges(&set, x, y, &|r| model.logit(r)),
+        }
+    }
+    Ok(model)
 }
 
 /// Writes a linear model file atomically and says so.
@@ -249,27 +285,16 @@ fn report_edges<const N: usize>(
 }
 
 /// `tnt train --arch linear`: fits the logistic edge model on the tracker's own first-half edges.
-fn run_linear(a: &TrainArgs, data: &[SeqData]) -> Result<()> {
+fn run_linear(a: &TrainArgs, cfg: &tnt_track::TrackerConfig, data: &[SeqData]) -> Result<()> {
     let t0 = Instant::now();
-    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
-    let pool = edge_pool(data, &cfg, a.frames, a.edge_rounds, a.seed)?;
-    let (x, y) = edge_matrix(&pool, &cfg);
-    let (s, d) = pool.counts();
-    eprintln!(
-        "fitting the linear edge model on {} edges of {} ({s} same-object, {d} two-object; {} rounds)",
-        x.len(),
-        a.frames,
-        a.edge_rounds
-    );
-    let mut model = LinearModel::fit(&x, &y, a.l2).map_err(anyhow::Error::msg)?;
-    model.bias += a.link_prior;
-    let report = |name: &str, x: &[[f64; N_FEATURES]], y: &[u8]| {
-        report_edges(name, x, y, &|r| model.logit(r))
-    };
-    report("train edges", &x, &y);
-    let val = edge_pool(data, &cfg, a.val_frames, 1, a.seed)?;
-    let (vx, vy) = edge_matrix(&val, &cfg);
-    report(&format!("val edges ({})", a.val_frames), &vx, &vy);
+    let model = fit_edge_model(
+        a,
+        data,
+        cfg,
+        "linear edge model",
+        |r, i, j| edge_features(&r.tracklets[i], &r.tracklets[j], cfg, r.image.1),
+        None,
+    )?;
     for (k, name) in FEATURE_NAMES.iter().enumerate() {
         tracing::info!("{name}: weight {:.4}", model.weights[k]);
     }
@@ -279,79 +304,39 @@ fn run_linear(a: &TrainArgs, data: &[SeqData]) -> Result<()> {
 /// `tnt train --arch appearance`: fits the appearance edge model, which stacks the tail-to-head and
 /// mean embedding cosines of an edge on the location model's logit, on the tracker's own edges of
 /// sequences with frame images (real embeddings).
-fn run_appearance(a: &TrainArgs) -> Result<()> {
-    use tnt_track::appearance::{app_features, STACK_FEATURES};
+fn run_appearance(
+    a: &TrainArgs,
+    cfg: &tnt_track::TrackerConfig,
+    mut data: Vec<SeqData>,
+) -> Result<()> {
+    use tnt_track::appearance::{app_features, stack_features, STACK_FEATURES};
     let t0 = Instant::now();
-    let mut data = load(a)?;
-    let seqs = tnt_mot::discover(&a.data, None)?;
+    let seqs: Vec<tnt_mot::SeqDir> = data.iter().map(|d| d.seq.clone()).collect();
     let app = a
         .app
         .setup(&seqs)?
         .context("--arch appearance needs sequences with frame images and a re-ID model")?;
-    for (s, d) in seqs.iter().zip(data.iter_mut()) {
-        d.emb = app.sequence(s, &s.dir.join(&a.det), &d.dets)?;
+    for d in data.iter_mut() {
+        d.emb = app.sequence(&d.seq, &d.seq.dir.join(&a.det), &d.dets)?;
     }
     data.retain(|d| d.emb.is_some());
-    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
-    let base = match &a.base_model {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            crate::nn::linear_from_toml(&text, &p.display().to_string(), &FEATURE_NAMES)?
-        }
-        None => crate::nn::linear_from_toml(
-            crate::nn::DEFAULT_LINEAR,
-            "built-in linear model",
-            &FEATURE_NAMES,
-        )?,
-    };
-    let matrix = |pool: &EdgePool| {
-        let mut x = Vec::new();
-        let mut y = Vec::new();
-        for r in pool.rounds() {
-            for &(i, j, l) in &r.edges {
-                let loc = base.logit(&edge_features(
-                    &r.tracklets[i],
-                    &r.tracklets[j],
-                    &cfg,
-                    r.image.1,
-                ));
-                let f = app_features(&r.appearance[i], &r.appearance[j]);
-                x.push([loc, f[0], f[1]]);
-                y.push(l);
-            }
-        }
-        (x, y)
-    };
-    let pool = edge_pool(&data, &cfg, a.frames, a.edge_rounds, a.seed)?;
-    let (x, y) = matrix(&pool);
-    let (s, d) = pool.counts();
-    eprintln!(
-        "fitting the appearance edge model on {} edges of {} ({s} same-object, {d} two-object; {} rounds)",
-        x.len(),
-        a.frames,
-        a.edge_rounds
-    );
-    let mut model = LinearModel::fit(&x, &y, a.l2).map_err(anyhow::Error::msg)?;
-    model.bias += a.link_prior;
-    let report = report_edges::<3>;
-    let loc_only = |r: &[f64; 3]| r[0];
-    report("train edges, location only", &x, &y, &loc_only);
-    report("train edges, with appearance", &x, &y, &|r| model.logit(r));
-    let val = edge_pool(&data, &cfg, a.val_frames, 1, a.seed)?;
-    let (vx, vy) = matrix(&val);
-    report(
-        &format!("val edges ({}), location only", a.val_frames),
-        &vx,
-        &vy,
-        &loc_only,
-    );
-    report(
-        &format!("val edges ({}), with appearance", a.val_frames),
-        &vx,
-        &vy,
-        &|r| model.logit(r),
-    );
+    let base = crate::nn::linear_model(a.base_model.as_deref())?;
+    let model = fit_edge_model(
+        a,
+        &data,
+        cfg,
+        "appearance edge model",
+        |r, i, j| {
+            let loc = base.logit(&edge_features(
+                &r.tracklets[i],
+                &r.tracklets[j],
+                cfg,
+                r.image.1,
+            ));
+            stack_features(loc, app_features(&r.appearance[i], &r.appearance[j]))
+        },
+        Some(("location only", &|r: &[f64; 3]| r[0])),
+    )?;
     for (k, name) in STACK_FEATURES.iter().enumerate() {
         eprintln!(
             "  {name}: weight {:.4} (mean {:.4}, std {:.4})",
@@ -363,15 +348,15 @@ fn run_appearance(a: &TrainArgs) -> Result<()> {
 
 /// Runs `tnt train`.
 pub fn run(a: TrainArgs) -> Result<()> {
+    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
     let net = match a.arch.as_str() {
         "fast" => TrackletNetConfig::fast(0),
         "paper" => TrackletNetConfig::paper(0),
-        "linear" => return run_linear(&a, &load(&a)?),
-        "appearance" => return run_appearance(&a),
+        "linear" => return run_linear(&a, &cfg, &load(&a, &cfg)?),
+        "appearance" => return run_appearance(&a, &cfg, load(&a, &cfg)?),
         other => bail!("--arch {other}: expected fast, paper, linear or appearance"),
     };
-    let data = load(&a)?;
-    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
+    let data = load(&a, &cfg)?;
     let train = sequences(&a, &data, a.frames)?;
     let val = sequences(&a, &data, a.val_frames)?;
     let scfg = SamplerConfig {

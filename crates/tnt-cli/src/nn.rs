@@ -100,6 +100,22 @@ pub fn linear_to_toml(
     Ok(toml::to_string(&f)?)
 }
 
+/// The linear location edge model in `path`, or the built-in one.
+pub fn linear_model(
+    path: Option<&std::path::Path>,
+) -> anyhow::Result<tnt_track::linear::LinearModel> {
+    use anyhow::Context;
+    let names = &tnt_track::linear::FEATURE_NAMES;
+    match path {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            linear_from_toml(&text, &p.display().to_string(), names)
+        }
+        None => linear_from_toml(DEFAULT_LINEAR, "built-in linear model", names),
+    }
+}
+
 /// Parses and checks a linear edge model file's text over features `names` (`what` names the file
 /// in errors).
 pub fn linear_from_toml(

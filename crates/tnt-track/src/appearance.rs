@@ -139,10 +139,16 @@ pub fn app_features(first: &TrackAppearance, second: &TrackAppearance) -> [f64; 
     ]
 }
 
-/// Stacks appearance on a location cost: logit = model([-location_cost, app features]); returns
-/// the new cost `-logit` = log((1-p)/p).
+/// The appearance edge model's input ([`STACK_FEATURES`]): the location model's logit and the
+/// edge's [`app_features`].
+pub fn stack_features(location_logit: f64, app: [f64; 2]) -> [f64; 3] {
+    [location_logit, app[0], app[1]]
+}
+
+/// Stacks appearance on a location cost: logit = model([`stack_features`]); returns the new cost
+/// `-logit` = log((1-p)/p).
 pub fn stacked_cost(model: &LinearModel, location_cost: f64, app: [f64; 2]) -> f64 {
-    -model.logit(&[-location_cost, app[0], app[1]])
+    -model.logit(&stack_features(-location_cost, app))
 }
 
 #[cfg(test)]
