@@ -149,15 +149,7 @@ pub fn eval_records(
             ..*r
         })
         .collect();
-    let g: Vec<GtRecord> = gt
-        .records
-        .iter()
-        .filter(|r| r.frame >= first && r.frame <= last)
-        .map(|r| GtRecord {
-            frame: r.frame - (first - 1),
-            ..*r
-        })
-        .collect();
+    let g = crate::records::gt_window(&gt.records, first, last);
     let data =
         preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
             MotError::Invalid(m) => {

@@ -112,6 +112,17 @@ const TRK_NAMES: ColumnNames = &[
     "frame", "id", "x", "y", "w", "h", "conf", "class", "wy", "wz",
 ];
 
+/// Ground-truth records of frames `first..=last`, renumbered so that `first` becomes frame 1.
+pub fn gt_window(gt: &[GtRecord], first: u32, last: u32) -> Vec<GtRecord> {
+    gt.iter()
+        .filter(|r| r.frame >= first && r.frame <= last)
+        .map(|r| GtRecord {
+            frame: r.frame - (first - 1),
+            ..*r
+        })
+        .collect()
+}
+
 /// Reads a whole file, transparently gunzipping names ending in `.gz`.
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     let bytes = std::fs::read(path).map_err(|e| MotError::io(path, e))?;

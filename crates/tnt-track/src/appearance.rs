@@ -3,7 +3,7 @@
 //! embedding similarities on top of a location edge cost.
 
 use crate::linear::LinearModel;
-use crate::tracklet::{AppearanceSim, Tracklet};
+use crate::tracklet::{AppearanceSim, NoAppearance, Tracklet};
 
 /// Boxes at each end of a tracklet averaged into its head and tail appearance.
 pub const END_BOXES: usize = 5;
@@ -79,16 +79,20 @@ impl Embeddings {
 
     /// Adds Gaussian noise of standard deviation `sigma` to every value and re-normalises (the
     /// paper's robustness experiment).
-    pub fn with_noise(&self, sigma: f64, rng: &mut crate::rng::Rng) -> Embeddings {
-        let mut data = self.data.clone();
-        for x in &mut data {
+    pub fn into_noisy(mut self, sigma: f64, rng: &mut crate::rng::Rng) -> Embeddings {
+        for x in &mut self.data {
             *x += (sigma * rng.normal()) as f32;
         }
-        data.chunks_exact_mut(self.dim).for_each(normalise);
-        Embeddings {
-            dim: self.dim,
-            data,
-        }
+        self.data.chunks_exact_mut(self.dim).for_each(normalise);
+        self
+    }
+}
+
+/// The association's appearance lookup: the embeddings, or none.
+pub fn sim(emb: Option<&Embeddings>) -> &dyn AppearanceSim {
+    match emb {
+        Some(e) => e,
+        None => &NoAppearance,
     }
 }
 

@@ -9,9 +9,9 @@ use crate::appearance::{track_appearance, Embeddings, TrackAppearance};
 use crate::config::{Matcher, TrackerConfig};
 use crate::graph::{build, window_order};
 use crate::motion::ConstantVelocity;
-use crate::pipeline::{local_detections, local_indices, tracklet_stage};
+use crate::pipeline::{local_window, tracklet_stage};
 use crate::rng::Rng;
-use crate::tracklet::{associate, AppearanceSim, NoAppearance, Tracklet};
+use crate::tracklet::{associate, Tracklet};
 use crate::window::{track_features, Placement, TrackFeatures, WindowBatch};
 
 /// What ground truth says a tracklet is.
@@ -146,15 +146,14 @@ pub fn edge_round(
         rng.range(0.0, aug.max_drop)
     };
     let jitter = if round == 0 { 0.0 } else { aug.jitter };
-    let mut local = local_detections(dets, first, last);
-    let mut idx = local_indices(dets, first, last);
-    let mut keep = Vec::with_capacity(local.len());
-    local.retain_mut(|d| {
+    // The round's detections (some dropped, the rest jittered) and their indices into `dets`.
+    let mut idx = Vec::new();
+    let mut local = Vec::new();
+    let (all_idx, all) = local_window(dets, first, last);
+    for (i, mut d) in all_idx.into_iter().zip(all) {
         if drop > 0.0 && rng.chance(drop) {
-            keep.push(false);
-            return false;
+            continue;
         }
-        keep.push(true);
         if jitter > 0.0 {
             let b = d.bbox;
             d.bbox = BBox::new(
@@ -164,29 +163,15 @@ pub fn edge_round(
                 (b.h * (1.0 + rng.normal() * jitter)).max(1.0),
             );
         }
-        true
-    });
-    let local_gt: Vec<GtRecord> = gt
-        .iter()
-        .filter(|r| r.frame >= first && r.frame <= last)
-        .map(|r| GtRecord {
-            frame: r.frame - (first - 1),
-            ..*r
-        })
-        .collect();
+        idx.push(i);
+        local.push(d);
+    }
+    let local_gt = tnt_mot::records::gt_window(gt, first, last);
     let motion = ConstantVelocity {
         frames: cfg.linear_pred_frames,
     };
-    let mut k = 0;
-    idx.retain(|_| {
-        k += 1;
-        keep[k - 1]
-    });
     let emb = emb.map(|e| e.select(&idx));
-    let sim: &dyn AppearanceSim = match &emb {
-        Some(e) => e,
-        None => &NoAppearance,
-    };
+    let sim = crate::appearance::sim(emb.as_ref());
     let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim);
     let ids = identities(&stage.tracklets, &local_gt);
     // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).

@@ -16,7 +16,7 @@ use crate::egomotion::{CameraPath, Compensated, EgoOptions};
 use crate::graph::build;
 use crate::linear::LinearModel;
 use crate::motion::MotionModel;
-use crate::tracklet::{generate, AppearanceSim, NoAppearance, Tracklet};
+use crate::tracklet::{generate, AppearanceSim, Tracklet};
 
 /// Sizes and stage timings of one run.
 #[derive(Debug, Clone, Default)]
@@ -67,22 +67,20 @@ pub struct TrackOutput {
     pub stats: RunStats,
 }
 
-/// Detections of frames `first..=last`, renumbered so that `first` becomes frame 1.
-pub fn local_detections(dets: &[Detection], first: u32, last: u32) -> Vec<Detection> {
+/// Detections of frames `first..=last`, renumbered so that `first` becomes frame 1, with each one's
+/// index into `dets` (for its embedding).
+pub fn local_window(dets: &[Detection], first: u32, last: u32) -> (Vec<usize>, Vec<Detection>) {
     dets.iter()
-        .filter(|d| d.frame >= first && d.frame <= last)
-        .map(|d| Detection {
-            frame: d.frame - (first - 1),
-            ..*d
+        .enumerate()
+        .filter(|(_, d)| d.frame >= first && d.frame <= last)
+        .map(|(i, d)| {
+            let local = Detection {
+                frame: d.frame - (first - 1),
+                ..*d
+            };
+            (i, local)
         })
-        .collect()
-}
-
-/// Indices into `dets` of the detections [`local_detections`] keeps, in its order.
-pub fn local_indices(dets: &[Detection], first: u32, last: u32) -> Vec<usize> {
-    (0..dets.len())
-        .filter(|&i| dets[i].frame >= first && dets[i].frame <= last)
-        .collect()
+        .unzip()
 }
 
 /// Replaces each edge's location cost by the appearance model's stacked cost (the edge's first
@@ -160,7 +158,7 @@ pub fn track(
 ) -> Result<TrackOutput, String> {
     let len = seq.last + 1 - seq.first;
     let shift = seq.first - 1;
-    let local = local_detections(seq.detections, seq.first, seq.last);
+    let (idx, local) = local_window(seq.detections, seq.first, seq.last);
     if let Some(e) = seq.embeddings {
         if e.len() != seq.detections.len() {
             return Err(format!(
@@ -171,17 +169,14 @@ pub fn track(
         }
     }
     let emb = seq.embeddings.map(|e| {
-        let e = e.select(&local_indices(seq.detections, seq.first, seq.last));
+        let e = e.select(&idx);
         if cfg.appearance_noise > 0.0 {
-            e.with_noise(cfg.appearance_noise, &mut crate::rng::Rng::new(0))
+            e.into_noisy(cfg.appearance_noise, &mut crate::rng::Rng::new(0))
         } else {
             e
         }
     });
-    let appearance: &dyn AppearanceSim = match &emb {
-        Some(e) => e,
-        None => &NoAppearance,
-    };
+    let appearance = crate::appearance::sim(emb.as_ref());
     let mut stats = RunStats {
         frames: len,
         ..Default::default()
