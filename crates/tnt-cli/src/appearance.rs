@@ -66,6 +66,18 @@ pub fn default_reid_path() -> PathBuf {
     cache_root().join("models").join(REID_FILE)
 }
 
+/// The re-ID model file to use: `given`, else `$TNT_REID_MODEL`, else the installed one if present.
+pub fn reid_path(given: Option<&Path>) -> Option<PathBuf> {
+    if let Some(p) = given {
+        return Some(p.to_path_buf());
+    }
+    if let Some(p) = std::env::var_os("TNT_REID_MODEL") {
+        return Some(PathBuf::from(p));
+    }
+    let d = default_reid_path();
+    d.is_file().then_some(d)
+}
+
 /// Loads re-ID weights: safetensors by extension, else a torch checkpoint.
 pub fn load_reid(path: &Path) -> Result<ReidWeights> {
     let w = if path.extension().is_some_and(|e| e == "safetensors") {
@@ -82,18 +94,6 @@ pub fn app_model_from_toml(text: &str, what: &str) -> Result<LinearModel> {
 }
 
 impl AppearanceArgs {
-    /// The re-ID model file to use, if one is given or installed.
-    pub fn reid_path(&self) -> Option<PathBuf> {
-        if let Some(p) = &self.reid_model {
-            return Some(p.clone());
-        }
-        if let Some(p) = std::env::var_os("TNT_REID_MODEL") {
-            return Some(PathBuf::from(p));
-        }
-        let d = default_reid_path();
-        d.is_file().then_some(d)
-    }
-
     /// The cache folder, unless caching is off.
     pub fn cache(&self) -> Option<PathBuf> {
         if self.no_cache {
@@ -129,7 +129,7 @@ impl AppearanceArgs {
             eprintln!("note: no frame images found; tracking with location features only");
             return Ok(None);
         }
-        let Some(path) = self.reid_path() else {
+        let Some(path) = reid_path(self.reid_model.as_deref()) else {
             eprintln!(
                 "warning: frame images found but no re-ID model; run `tnt models fetch` or pass \
                  --reid-model (tracking with location features only)"

@@ -95,48 +95,13 @@ pub struct BenchEmbedArgs {
     pub dump: Option<PathBuf>,
 }
 
-/// Multiply-adds x 2 of one 128x64 crop through the re-ID network.
-pub fn reid_flops() -> f64 {
-    let mut h = tnt_reid::CROP_H;
-    let mut w = tnt_reid::CROP_W;
-    let conv = |s: &tnt_reid::ConvSpec, h: usize, w: usize| {
-        2.0 * (s.cin * s.k * s.k * s.cout) as f64 * (h / s.stride * (w / s.stride)) as f64
-    };
-    let mut f = conv(&tnt_reid::STEM, h, w);
-    h /= 2;
-    w /= 2;
-    for b in tnt_reid::blocks() {
-        f += conv(&b.conv1, h, w);
-        if let Some(d) = &b.down {
-            f += conv(d, h, w);
-        }
-        h /= b.conv1.stride;
-        w /= b.conv1.stride;
-        f += conv(&b.conv2, h, w);
-    }
-    f
-}
-
 fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
     use tnt_reid::crop::{crop_into, CROP_LEN};
     let seq = tnt_mot::SeqDir::open(&a.seq)?;
     let dets = tnt_mot::records::load_detections(&seq.dir.join(&a.det), Some(seq.info.seq_length))?;
-    let path = a
-        .reid_model
-        .clone()
-        .or_else(|| {
-            crate::appearance::AppearanceArgs {
-                appearance: crate::appearance::AppearanceMode::Auto,
-                reid_model: None,
-                cache_dir: None,
-                no_cache: true,
-                app_model: None,
-            }
-            .reid_path()
-        })
-        .ok_or_else(|| {
-            anyhow::anyhow!("no re-ID model: pass --reid-model or run `tnt models fetch`")
-        })?;
+    let path = crate::appearance::reid_path(a.reid_model.as_deref()).ok_or_else(|| {
+        anyhow::anyhow!("no re-ID model: pass --reid-model or run `tnt models fetch`")
+    })?;
     let weights = crate::appearance::load_reid(&path)?;
     let mut emb = tnt_reid::Embedder::new(&weights, &tnt_reid::cpu_device());
     emb.batch = a.batch.max(1);
@@ -160,7 +125,7 @@ fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
         crops.extend(c);
     }
     let n = crops.len() / CROP_LEN;
-    let gflop = reid_flops() / 1e9;
+    let gflop = tnt_reid::flops_per_crop() / 1e9;
     println!(
         "tnt bench embed: {n} real crops of {}, batch {}, {} threads, {gflop:.3} GFLOP per crop, median of {} runs",
         seq.name(),

@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::weights::{blocks, ConvSpec, ConvWeights, ReidWeights, CROP_H, CROP_W, DIM};
+use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights, CROP_H, CROP_W, DIM};
 
 /// Output pixels per micro-kernel call.
 const MR: usize = 14;
@@ -167,7 +167,11 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
             let rows = (m - m0).min(chunk_rows);
             // im2col, row-major [row][kpair]; out-of-image taps stay zero.
             let mut a = vec![0u32; rows * kpairs];
-            let mut tmp = vec![0u16; 2 * kpairs];
+            let mut tmp = if even {
+                Vec::new()
+            } else {
+                vec![0u16; 2 * kpairs]
+            };
             for r in 0..rows {
                 let mi = m0 + r;
                 let (img, rem) = (mi / (ho * wo), mi % (ho * wo));
@@ -272,16 +276,10 @@ fn maxpool3s2(x: &Act, n: usize) -> Act {
     }
 }
 
-struct FastBlock {
-    conv1: Packed,
-    conv2: Packed,
-    down: Option<Packed>,
-}
-
 /// The re-ID network on AVX-512 BF16 (see the module docs).
 pub struct FastNet {
     stem: Packed,
-    blocks: Vec<FastBlock>,
+    blocks: Vec<Block<Packed>>,
 }
 
 impl FastNet {
@@ -292,18 +290,8 @@ impl FastNet {
         {
             return None;
         }
-        let p = |name: &str| Packed::new(&w.convs[name]);
-        Some(FastNet {
-            stem: p("stem"),
-            blocks: blocks()
-                .iter()
-                .map(|b| FastBlock {
-                    conv1: p(&format!("{}.conv1", b.name)),
-                    conv2: p(&format!("{}.conv2", b.name)),
-                    down: b.down.map(|_| p(&format!("{}.down", b.name))),
-                })
-                .collect(),
-        })
+        let (stem, blocks) = w.layers(Packed::new);
+        Some(FastNet { stem, blocks })
     }
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.

@@ -25,8 +25,8 @@ pub use error::{ReidError, Result};
 pub use fast::FastNet;
 pub use net::ReidNet;
 pub use weights::{
-    blocks, conv_list, torch_tensors, BlockSpec, ConvSpec, ConvWeights, RawTensors, ReidWeights,
-    CROP_H, CROP_W, DIM, FORMAT, FORMAT_KEY, STEM,
+    blocks, conv_list, flops_per_crop, torch_tensors, Block, BlockSpec, ConvSpec, ConvWeights,
+    RawTensors, ReidWeights, CROP_H, CROP_W, DIM, FORMAT, FORMAT_KEY, STEM,
 };
 
 /// burn's flex CPU device.

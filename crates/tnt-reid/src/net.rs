@@ -6,7 +6,7 @@ use burn::tensor::module::{conv2d, max_pool2d};
 use burn::tensor::ops::{ConvOptions, MaxPoolOptions};
 use burn::tensor::{Device, Tensor, TensorData};
 
-use crate::weights::{blocks, ConvWeights, ReidWeights, CROP_H, CROP_W, DIM};
+use crate::weights::{Block, ConvWeights, ReidWeights, CROP_H, CROP_W, DIM};
 
 struct Conv {
     weight: Tensor<4>,
@@ -35,34 +35,21 @@ impl Conv {
     }
 }
 
-struct Block {
-    conv1: Conv,
-    conv2: Conv,
-    down: Option<Conv>,
-}
-
 /// The DeepSORT Market-1501 re-ID network, ready to embed crops on one burn device.
 pub struct ReidNet {
     device: Device,
     stem: Conv,
-    blocks: Vec<Block>,
+    blocks: Vec<Block<Conv>>,
 }
 
 impl ReidNet {
     /// Builds the network from folded weights on `device`.
     pub fn new(w: &ReidWeights, device: &Device) -> ReidNet {
-        let conv = |name: &str| Conv::new(&w.convs[name], device);
+        let (stem, blocks) = w.layers(|c| Conv::new(c, device));
         ReidNet {
             device: device.clone(),
-            stem: conv("stem"),
-            blocks: blocks()
-                .iter()
-                .map(|b| Block {
-                    conv1: conv(&format!("{}.conv1", b.name)),
-                    conv2: conv(&format!("{}.conv2", b.name)),
-                    down: b.down.map(|_| conv(&format!("{}.down", b.name))),
-                })
-                .collect(),
+            stem,
+            blocks,
         }
     }
 

@@ -114,6 +114,37 @@ pub fn conv_list() -> Vec<(String, ConvSpec)> {
     v
 }
 
+/// Multiply-adds x 2 of one 128x64 crop through the network (convolutions; pooling excluded).
+pub fn flops_per_crop() -> f64 {
+    let conv = |s: &ConvSpec, h: usize, w: usize| {
+        2.0 * (s.cin * s.k * s.k * s.cout) as f64 * ((h / s.stride) * (w / s.stride)) as f64
+    };
+    let mut f = conv(&STEM, CROP_H, CROP_W);
+    // After the 3x3/2 max pool.
+    let (mut h, mut w) = (CROP_H / 2, CROP_W / 2);
+    for b in blocks() {
+        f += conv(&b.conv1, h, w);
+        if let Some(d) = &b.down {
+            f += conv(d, h, w);
+        }
+        h /= b.conv1.stride;
+        w /= b.conv1.stride;
+        f += conv(&b.conv2, h, w);
+    }
+    f
+}
+
+/// A residual block's convolutions in some network's form.
+#[derive(Debug, Clone)]
+pub struct Block<T> {
+    /// First 3x3 conv (followed by ReLU).
+    pub conv1: T,
+    /// Second 3x3 conv (the residual is added after it).
+    pub conv2: T,
+    /// 1x1 projection of the shortcut, if any.
+    pub down: Option<T>,
+}
+
 /// A folded convolution's parameters: weight `[cout, cin, k, k]` (row-major) and bias `[cout]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ConvWeights {
@@ -214,10 +245,7 @@ pub fn torch_tensors(path: &Path) -> Result<RawTensors> {
                 .chunks_exact(8)
                 .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])) as f32)
                 .collect(),
-            other if name.ends_with("num_batches_tracked") => {
-                let _ = other;
-                continue;
-            }
+            _ if name.ends_with("num_batches_tracked") => continue,
             other => {
                 return Err(ReidError::BadTensor {
                     path: path.to_path_buf(),
@@ -360,6 +388,20 @@ impl ReidWeights {
             convs.insert(name, ConvWeights { spec, weight, bias });
         }
         Ok(ReidWeights { convs })
+    }
+
+    /// The stem and every block's convolutions, each converted by `f` (how a network holds them).
+    pub fn layers<T>(&self, f: impl Fn(&ConvWeights) -> T) -> (T, Vec<Block<T>>) {
+        let conv = |name: String| f(&self.convs[&name]);
+        let blocks = blocks()
+            .iter()
+            .map(|b| Block {
+                conv1: conv(format!("{}.conv1", b.name)),
+                conv2: conv(format!("{}.conv2", b.name)),
+                down: b.down.map(|_| conv(format!("{}.down", b.name))),
+            })
+            .collect();
+        (f(&self.convs["stem"]), blocks)
     }
 
     /// A 64-bit fingerprint of the weights (part of the embedding cache key).
