@@ -16,7 +16,7 @@ pub mod graph;
 pub mod linear;
 pub mod motion;
 pub mod pipeline;
-pub mod rng;
+pub use tnt_mot::rng;
 pub mod synthetic;
 pub mod tracklet;
 pub mod training;

@@ -1,0 +1,97 @@
+//! A sequence's camera-motion estimates on disk, keyed by what they depend on (the caller's key: the
+//! frames, the detection boxes and the options), written atomically.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::estimate::{MotionKind, PairMotion};
+use crate::{GeomError, Mat3};
+
+const MAGIC: &[u8; 8] = b"TNTCAM01";
+const RECORD: usize = 2 + 18 * 8 + 3 * 4;
+
+fn put_mat(buf: &mut Vec<u8>, m: &Mat3) {
+    for r in 0..3 {
+        for c in 0..3 {
+            buf.extend_from_slice(&m[(r, c)].to_le_bytes());
+        }
+    }
+}
+
+fn get_mat(b: &[u8]) -> Mat3 {
+    let v = |i: usize| f64::from_le_bytes(b[8 * i..8 * i + 8].try_into().unwrap_or([0; 8]));
+    Mat3::new(v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8))
+}
+
+/// Writes `motions` under `key` to `path` (temporary file, then rename).
+pub fn save(path: &Path, key: u64, motions: &[PairMotion]) -> Result<(), GeomError> {
+    let io = |source| GeomError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut buf = Vec::with_capacity(20 + RECORD * motions.len());
+    buf.extend_from_slice(MAGIC);
+    buf.extend_from_slice(&key.to_le_bytes());
+    buf.extend_from_slice(&(motions.len() as u32).to_le_bytes());
+    for m in motions {
+        buf.push(m.kind.code());
+        buf.push(m.f.is_some() as u8);
+        put_mat(&mut buf, &m.h);
+        put_mat(&mut buf, &m.f.unwrap_or_else(Mat3::zeros));
+        for v in [m.matches, m.h_inliers, m.f_inliers] {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    f.write_all(&buf).map_err(io)?;
+    f.sync_all().map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// The estimates stored at `path` if its key is `key`; `Ok(None)` when the file is missing or was
+/// made for another key; an error when it is damaged.
+pub fn load(path: &Path, key: u64) -> Result<Option<Vec<PairMotion>>, GeomError> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => {
+            return Err(GeomError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let bad = |msg: &str| GeomError::Cache {
+        path: path.to_path_buf(),
+        msg: msg.to_string(),
+    };
+    if bytes.len() < 20 || &bytes[..8] != MAGIC {
+        return Err(bad("not a tnt camera-motion file"));
+    }
+    if u64::from_le_bytes(bytes[8..16].try_into().unwrap_or([0; 8])) != key {
+        return Ok(None);
+    }
+    let n = u32::from_le_bytes(bytes[16..20].try_into().unwrap_or([0; 4])) as usize;
+    if bytes.len() != 20 + n * RECORD {
+        return Err(bad("truncated"));
+    }
+    let mut out = Vec::with_capacity(n);
+    for r in bytes[20..].chunks_exact(RECORD) {
+        let kind = MotionKind::from_code(r[0]).ok_or_else(|| bad("unknown motion kind"))?;
+        let u =
+            |i: usize| u32::from_le_bytes(r[146 + 4 * i..150 + 4 * i].try_into().unwrap_or([0; 4]));
+        out.push(PairMotion {
+            kind,
+            h: get_mat(&r[2..74]),
+            f: (r[1] == 1).then(|| get_mat(&r[74..146])),
+            matches: u(0),
+            h_inliers: u(1),
+            f_inliers: u(2),
+        });
+    }
+    Ok(Some(out))
+}
