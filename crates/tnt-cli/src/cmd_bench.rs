@@ -232,7 +232,15 @@ fn bench_track(a: BenchTrackArgs) -> Result<()> {
         let res: Vec<_> = seqs
             .par_iter()
             .map(|s| {
-                crate::cmd_track::track_sequence(s, det, a.frames, &cfg, scorer.as_ref(), None)
+                crate::cmd_track::track_sequence(
+                    s,
+                    det,
+                    a.frames,
+                    &cfg,
+                    scorer.as_ref(),
+                    None,
+                    None,
+                )
             })
             .collect::<Result<Vec<_>>>()?;
         stage = [0.0; 4];

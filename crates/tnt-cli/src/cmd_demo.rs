@@ -75,6 +75,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
             &cfg,
             scorer.as_ref(),
             None,
+            None,
         )?;
         let dir = root.join(name);
         tnt_mot::records::write_tracks(&dir.join("SYNTH-01.txt"), &recs)?;

@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use rayon::prelude::*;
 use tnt_mot::{EvalOptions, FrameSel, SeqDir};
+use tnt_track::camera::MotionMode;
 use tnt_track::config::CostKind;
 use tnt_track::cost::{EdgeScorer, MotionCost};
 use tnt_track::motion::ConstantVelocity;
@@ -57,8 +58,26 @@ pub struct TrackArgs {
     /// Print every setting with its default as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
+    /// Camera-motion compensation: auto (from the frames when they exist: none for a static
+    /// camera, homography transfer when F is degenerate, the epipolar predictor otherwise),
+    /// epipolar, homography, or velocity (none). Overrides the `motion` setting.
+    #[arg(long, value_parser = parse_motion)]
+    pub motion: Option<MotionMode>,
     #[command(flatten)]
     pub app: AppearanceArgs,
+}
+
+/// Parses a `--motion` value.
+pub fn parse_motion(s: &str) -> std::result::Result<MotionMode, String> {
+    match s {
+        "auto" => Ok(MotionMode::Auto),
+        "epipolar" => Ok(MotionMode::Epipolar),
+        "homography" => Ok(MotionMode::Homography),
+        "velocity" => Ok(MotionMode::Velocity),
+        _ => Err(format!(
+            "expected auto, epipolar, homography or velocity, got `{s}`"
+        )),
+    }
 }
 
 /// Builds the edge scorer the settings ask for.
@@ -101,6 +120,7 @@ pub fn track_sequence(
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
     app: AppearanceUse,
+    camera_cache: Option<&Path>,
 ) -> Result<(Vec<tnt_mot::TrackRecord>, RunStats)> {
     let len = seq.info.seq_length;
     let (first, last) = frames.resolve(len)?;
@@ -127,6 +147,7 @@ pub fn track_sequence(
         Some((a, _)) => a.sequence(seq, &det_path, &dets)?,
         None => None,
     };
+    let camera = crate::camera::sequence_motion(seq, &dets, cfg.motion, camera_cache)?;
     let out = tnt_track::track(
         &tnt_track::Sequence {
             detections: &dets,
@@ -134,6 +155,7 @@ pub fn track_sequence(
             last,
             image,
             embeddings: emb.as_ref(),
+            camera: camera.as_ref().map(|c| c.0.as_slice()),
         },
         cfg,
         scorer,
@@ -156,6 +178,10 @@ pub fn run(a: TrackArgs) -> Result<()> {
         .context("an input folder is required (a benchmark root or a sequence)")?;
     let out = a.out.as_deref().context("--out is required")?;
     let mut cfg = settings::load(a.config.as_deref(), &a.set)?;
+    if let Some(m) = a.motion {
+        cfg.motion = m;
+    }
+    let camera_cache = crate::camera::cache_dir(a.app.no_cache);
     if let Some(m) = a.model.as_deref() {
         if !a.set.iter().any(|s| s.trim_start().starts_with("cost")) {
             cfg.cost = if m.extension().is_some_and(|e| e == "toml") {
@@ -181,7 +207,15 @@ pub fn run(a: TrackArgs) -> Result<()> {
     let results: Vec<Result<(String, RunStats)>> = seqs
         .par_iter()
         .map(|s| {
-            let (recs, stats) = track_sequence(s, &a.det, a.frames, &cfg, scorer.as_ref(), app)?;
+            let (recs, stats) = track_sequence(
+                s,
+                &a.det,
+                a.frames,
+                &cfg,
+                scorer.as_ref(),
+                app,
+                camera_cache.as_deref(),
+            )?;
             let path = out.join(format!("{}.txt", s.name()));
             tnt_mot::records::write_tracks(&path, &recs)?;
             bar.inc(1);

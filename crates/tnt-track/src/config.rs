@@ -66,6 +66,9 @@ pub struct TrackerConfig {
     pub iou_thresh: f64,
     /// Greedy (original) or Hungarian frame-to-frame matching.
     pub matcher: Matcher,
+    /// Camera-motion compensation from the frames: `auto`, `epipolar`, `homography` or `velocity`
+    /// (none; used whenever the sequence has no images).
+    pub motion: crate::camera::MotionMode,
     /// Frames of history (besides the current one) for constant-velocity prediction.
     pub linear_pred_frames: usize,
     /// Minimum appearance cosine similarity for a frame-to-frame match (used when embeddings exist).
@@ -142,6 +145,7 @@ impl Default for TrackerConfig {
             merge_iou: 0.7,
             iou_thresh: 0.5,
             matcher: Matcher::Greedy,
+            motion: crate::camera::MotionMode::Auto,
             linear_pred_frames: 5,
             appearance_gate: 0.0,
             appearance_noise: 0.0,

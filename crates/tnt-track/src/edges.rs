@@ -172,7 +172,7 @@ pub fn edge_round(
     };
     let emb = emb.map(|e| e.select(&idx));
     let sim = crate::appearance::sim(emb.as_ref());
-    let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim);
+    let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim, None);
     let ids = identities(&stage.tracklets, &local_gt);
     // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).
     let tracklets = stage.path.working(&stage.tracklets).into_owned();

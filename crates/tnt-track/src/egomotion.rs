@@ -59,6 +59,15 @@ impl CameraPath {
         }
     }
 
+    /// A path from per-frame maps `(a, bx, by)` of local frames `1..=maps.len()`.
+    pub fn from_maps(maps: &[(f64, f64, f64)]) -> CameraPath {
+        let mut m = Vec::with_capacity(maps.len() + 2);
+        m.push((1.0, 0.0, 0.0));
+        m.extend_from_slice(maps);
+        m.push(*maps.last().unwrap_or(&(1.0, 0.0, 0.0)));
+        CameraPath { maps: m }
+    }
+
     /// Whether every frame's map is the identity.
     pub fn is_identity(&self) -> bool {
         self.maps.iter().all(|&m| m == (1.0, 0.0, 0.0))

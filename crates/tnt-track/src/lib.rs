@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod appearance;
+pub mod camera;
 pub mod cluster;
 pub mod config;
 pub mod cost;
@@ -14,6 +15,7 @@ pub mod edges;
 pub mod egomotion;
 pub mod graph;
 pub mod linear;
+pub mod links;
 pub mod motion;
 pub mod pipeline;
 pub use tnt_mot::rng;

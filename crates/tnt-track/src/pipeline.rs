@@ -8,6 +8,7 @@ use tnt_mot::{Detection, TrackRecord};
 use crate::appearance::{
     app_features, stacked_cost, track_appearance, Embeddings, TrackAppearance,
 };
+use crate::camera::{camera_moves, stabilised_path, CameraModel, MotionMode};
 use crate::cluster::{cluster, ClusterStats};
 use crate::config::TrackerConfig;
 use crate::cost::EdgeScorer;
@@ -15,8 +16,10 @@ use crate::detections::prepare;
 use crate::egomotion::{CameraPath, Compensated, EgoOptions};
 use crate::graph::build;
 use crate::linear::LinearModel;
-use crate::motion::MotionModel;
+use crate::motion::{ConstantVelocity, MotionModel};
 use crate::tracklet::{generate, AppearanceSim, Tracklet};
+use tnt_geom::predict::EpipolarOptions;
+use tnt_geom::PairMotion;
 
 /// Sizes and stage timings of one run.
 #[derive(Debug, Clone, Default)]
@@ -55,6 +58,8 @@ pub struct Sequence<'a> {
     pub image: Option<(f64, f64)>,
     /// One appearance embedding per entry of `detections`, when the sequence has images.
     pub embeddings: Option<&'a Embeddings>,
+    /// Camera motion from the frames: entry `k` is original frame `k + 1` to `k + 2`.
+    pub camera: Option<&'a [PairMotion]>,
 }
 
 /// The result of tracking one sequence.
@@ -114,8 +119,11 @@ pub struct TrackletStage {
 }
 
 /// The tracklet stage on renumbered detections of frames `1..=len`: filtering, frame-to-frame
-/// linking and, with `cfg.ego_motion`, camera motion estimated from a first pass followed by a
-/// second pass that predicts in the stabilised frame (and a re-estimate from its better tracklets).
+/// linking and camera motion. With image-based `camera` steps (`camera[k]`: local frame `k + 1` to
+/// `k + 2`) and `cfg.motion` other than `velocity`, prediction is compensated by them and the
+/// stabilised frame comes from their homographies; otherwise, with `cfg.ego_motion`, camera motion
+/// is estimated from a first pass of tracklets, followed by a second pass that predicts in the
+/// stabilised frame (and a re-estimate from its better tracklets).
 pub fn tracklet_stage(
     local: &[Detection],
     len: u32,
@@ -123,8 +131,30 @@ pub fn tracklet_stage(
     cfg: &TrackerConfig,
     motion: &dyn MotionModel,
     appearance: &dyn AppearanceSim,
+    camera: Option<&[PairMotion]>,
 ) -> TrackletStage {
     let (dets, off) = prepare(local, len, cfg.det_thresh, cfg.merge_iou, image);
+    if let (Some(steps), true) = (camera, cfg.motion != MotionMode::Velocity) {
+        let model = CameraModel {
+            steps,
+            mode: cfg.motion,
+            velocity: ConstantVelocity {
+                frames: cfg.linear_pred_frames,
+            },
+            epipolar: EpipolarOptions::default(),
+        };
+        let tracklets = generate(&dets, &off, len, &model, appearance, cfg);
+        let path = if camera_moves(steps) {
+            stabilised_path(steps, len, image.unwrap_or((1920.0, 1080.0)))
+        } else {
+            CameraPath::identity(len)
+        };
+        return TrackletStage {
+            detections: dets.len(),
+            tracklets,
+            path,
+        };
+    }
     let mut tracklets = generate(&dets, &off, len, motion, appearance, cfg);
     let mut path = CameraPath::identity(len);
     if cfg.ego_motion {
@@ -182,7 +212,8 @@ pub fn track(
         ..Default::default()
     };
     let t0 = Instant::now();
-    let stage = tracklet_stage(&local, len, seq.image, cfg, motion, appearance);
+    let camera = seq.camera.map(|c| &c[(shift as usize).min(c.len())..]);
+    let stage = tracklet_stage(&local, len, seq.image, cfg, motion, appearance, camera);
     stats.detections = stage.detections;
     stats.tracklets = stage.tracklets.len();
     let (tracklets, path) = (stage.tracklets, stage.path);
