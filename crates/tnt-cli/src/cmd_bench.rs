@@ -20,6 +20,137 @@ pub enum BenchCmd {
     /// Time TrackletNet scoring (pairs/s, MAC per pair) for the `fast` and `paper` configurations
     /// at several appearance-row counts d.
     Trackletnet(BenchNetArgs),
+    /// Time camera-motion estimation (ms per frame pair: decode, features, matching, RANSAC) and
+    /// measure the paper's Table 3 (association FDR / FNR) with each motion mode.
+    Camera(BenchCameraArgs),
+}
+
+/// Arguments of `tnt bench camera`.
+#[derive(Args, Debug)]
+#[command(after_help = "\
+Example:
+  tnt bench camera ../shared/data/MOT17-mini/train --seqs MOT17-10-FRCNN,MOT17-11-FRCNN,MOT17-13-FRCNN
+
+Estimates are recomputed (never read from the cache). Stage times are summed work per frame pair
+(frames are processed two at a time on a 2-core machine); `wall` is elapsed time per pair.
+Association errors (Table 3 of the paper): detections matched to ground truth per frame (IoU >= 0.5);
+FP = links between two different objects, FN = consecutive detections of one object left unlinked.")]
+pub struct BenchCameraArgs {
+    /// A benchmark root or one sequence folder (with images).
+    pub input: PathBuf,
+    /// Only these sequences, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub seqs: Option<Vec<String>>,
+    /// Frames scored for the association errors.
+    #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
+    pub frames: FrameSel,
+    /// Detection file, relative to each sequence folder.
+    #[arg(long, default_value = "det/det.txt")]
+    pub det: PathBuf,
+    /// Tracker settings file (a [tracker] table).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one setting (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+fn bench_camera(a: BenchCameraArgs) -> Result<()> {
+    use tnt_geom::MotionKind;
+    use tnt_track::camera::MotionMode;
+    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
+    let seqs = tnt_mot::discover(&a.input, a.seqs.as_deref())?;
+    let modes = [
+        MotionMode::Velocity,
+        MotionMode::Auto,
+        MotionMode::Homography,
+        MotionMode::Epipolar,
+    ];
+    let mut totals = vec![tnt_track::links::LinkCounts::default(); modes.len()];
+    for seq in &seqs {
+        let len = seq.info.seq_length;
+        let det_path = seq.dir.join(&a.det);
+        let mut dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
+        tnt_track::detections::normalise_scores(&mut dets, cfg.score_norm, cfg.rank_floor);
+        let t0 = Instant::now();
+        let Some((steps, st)) = crate::camera::sequence_motion(seq, &dets, MotionMode::Auto, None)?
+        else {
+            println!("{}: no frame images, skipped", seq.name());
+            continue;
+        };
+        let wall = t0.elapsed().as_secs_f64();
+        let pairs = steps.len().max(1) as f64;
+        let (w, h) = seq.info.image_size()?;
+        let count = |k: MotionKind| steps.iter().filter(|s| s.kind == k).count();
+        println!(
+            "{} ({w}x{h}, {} pairs): wall {:.1} ms/pair | work per pair: decode {:.1}, features {:.1}, matching {:.1}, estimation {:.1} ms | matches {:.0}/pair | static {}, homography {}, epipolar {}, unknown {}",
+            seq.name(),
+            steps.len(),
+            1e3 * wall / pairs,
+            1e3 * st.decode / pairs,
+            1e3 * st.features / pairs,
+            1e3 * st.matching / pairs,
+            1e3 * st.estimation / pairs,
+            steps.iter().map(|s| s.matches as f64).sum::<f64>() / pairs,
+            count(MotionKind::Static),
+            count(MotionKind::Homography),
+            count(MotionKind::Epipolar),
+            count(MotionKind::Unknown),
+        );
+        let gt_path = seq.gt_path();
+        if !gt_path.is_file() {
+            continue;
+        }
+        let (gt, _) = tnt_mot::records::load_gt(&gt_path, None, Some(len))?;
+        let (first, last) = a.frames.resolve(len)?;
+        let (_, local) = tnt_track::pipeline::local_window(&dets, first, last);
+        let gt = tnt_mot::records::gt_window(&gt, first, last);
+        let image = seq
+            .info
+            .image_size()
+            .ok()
+            .map(|(w, h)| (w as f64, h as f64));
+        let local_steps = &steps[(first as usize - 1).min(steps.len())..];
+        for (i, m) in modes.iter().enumerate() {
+            let c = tnt_track::TrackerConfig {
+                motion: *m,
+                ..cfg.clone()
+            };
+            let counts = tnt_track::links::link_errors(
+                &local,
+                last + 1 - first,
+                image,
+                &c,
+                Some(local_steps),
+                &gt,
+            );
+            totals[i] = totals[i].add(counts);
+            println!(
+                "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%",
+                m.name(),
+                counts.tp,
+                counts.fp,
+                counts.fn_,
+                100.0 * counts.fdr(),
+                100.0 * counts.fnr()
+            );
+        }
+    }
+    if seqs.len() > 1 {
+        println!("all sequences:");
+        for (m, c) in modes.iter().zip(&totals) {
+            println!(
+                "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%",
+                m.name(),
+                c.tp,
+                c.fp,
+                c.fn_,
+                100.0 * c.fdr(),
+                100.0 * c.fnr()
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Arguments of `tnt bench trackletnet`.
@@ -319,6 +450,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Track(a) => return bench_track(a),
         BenchCmd::Embed(a) => return bench_embed(a),
         BenchCmd::Trackletnet(a) => return bench_net(a),
+        BenchCmd::Camera(a) => return bench_camera(a),
     };
     let seqs = tnt_mot::discover(&a.gt, None)?;
     let opts = EvalOptions {

@@ -1,0 +1,225 @@
+//! `tnt synth moving-camera`: a moving-camera version of a real sequence with images. A virtual
+//! camera pans, zooms, shakes and tilts across every frame (a known transform per frame, by seed and
+//! speed); frames are resampled through it and ground truth and every detection file carried by it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand};
+use rayon::prelude::*;
+use tnt_geom::synth::{camera_path, clip_visible, warp_box, warp_image, VirtualCamera};
+use tnt_geom::Mat3;
+use tnt_mot::{BBox, SeqDir};
+
+/// `tnt synth` subcommands.
+#[derive(Subcommand, Debug)]
+pub enum SynthCmd {
+    /// Turn a sequence with images into a moving-camera version of itself.
+    MovingCamera(MovingCameraArgs),
+}
+
+/// Arguments of `tnt synth moving-camera`.
+#[derive(Args, Debug)]
+#[command(after_help = "\
+Example:
+  tnt synth moving-camera ../shared/data/MOT15/train/PETS09-S2L1 --out data/synth --speed 4
+
+Writes <out>/<NAME>/ (default NAME: <SEQ>-cam<speed>) with img1/, seqinfo.ini, gt/gt.txt, every
+det/*.txt, and camera.txt: per frame, the 3x3 transform from source to output pixels (row order).
+Boxes are the axis-aligned hull of their warped corners, clipped to the frame; a box with less than
+30% of itself in view is dropped.")]
+pub struct MovingCameraArgs {
+    /// The source sequence folder (needs img1/ and seqinfo.ini).
+    pub input: PathBuf,
+    /// Output folder (the sequence is written into a subfolder).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Pan speed in output pixels per frame.
+    #[arg(long, default_value_t = 4.0)]
+    pub speed: f64,
+    /// Seed of the camera path (phases and shake).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Mean zoom (> 1).
+    #[arg(long, default_value_t = 1.5)]
+    pub zoom: f64,
+    /// Name of the generated sequence.
+    #[arg(long)]
+    pub name: Option<String>,
+    /// JPEG quality of the frames.
+    #[arg(long, default_value_t = 92)]
+    pub quality: u8,
+}
+
+/// Runs a `tnt synth` subcommand.
+pub fn run(c: SynthCmd) -> Result<()> {
+    match c {
+        SynthCmd::MovingCamera(a) => moving_camera(a),
+    }
+}
+
+/// Carries every box row of a MOT text file through the per-frame transforms.
+fn warp_rows(path: &Path, text: &str, path_m: &[Mat3], size: (f64, f64)) -> Result<String> {
+    let mut out = String::with_capacity(text.len());
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
+        let num = |i: usize| -> Result<f64> {
+            cols.get(i)
+                .and_then(|v| v.parse::<f64>().ok())
+                .with_context(|| {
+                    format!(
+                        "{}:{}: expected a number in column {} (frame,id,x,y,w,h,...), got `{line}`",
+                        path.display(),
+                        ln + 1,
+                        i + 1
+                    )
+                })
+        };
+        let frame = num(0)?;
+        let b = BBox::new(num(2)?, num(3)?, num(4)?, num(5)?);
+        let f = frame as usize;
+        if frame < 1.0 || f > path_m.len() {
+            bail!(
+                "{}:{}: frame {frame} outside 1..={}",
+                path.display(),
+                ln + 1,
+                path_m.len()
+            );
+        }
+        let Some(w) = warp_box(&path_m[f - 1], &b) else {
+            continue;
+        };
+        let Some(c) = clip_visible(&w, size.0, size.1, 0.3) else {
+            continue;
+        };
+        let rest = cols[6..].join(",");
+        out.push_str(&format!(
+            "{},{},{:.2},{:.2},{:.2},{:.2}{}{}\n",
+            cols[0],
+            cols[1],
+            c.x,
+            c.y,
+            c.w,
+            c.h,
+            if rest.is_empty() { "" } else { "," },
+            rest
+        ));
+    }
+    Ok(out)
+}
+
+fn moving_camera(a: MovingCameraArgs) -> Result<()> {
+    let seq = SeqDir::open(&a.input)?;
+    if !tnt_reid::has_images(&seq) {
+        bail!(
+            "{}: no frame images (img1/000001{})",
+            a.input.display(),
+            seq.info.im_ext
+        );
+    }
+    if a.zoom <= 1.0 || a.speed < 0.0 {
+        bail!("--zoom must exceed 1 and --speed must be >= 0");
+    }
+    let (w, h) = seq.info.image_size()?;
+    let len = seq.info.seq_length as usize;
+    let cam = VirtualCamera {
+        speed: a.speed,
+        zoom: a.zoom,
+        seed: a.seed,
+        ..Default::default()
+    };
+    let path_m = camera_path(w as f64, h as f64, len, &cam);
+    let name = a
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("{}-cam{}", seq.name(), a.speed));
+    let final_dir = a.out.join(&name);
+    let tmp = a.out.join(format!(".{name}.{}.tmp", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp)?;
+    }
+    std::fs::create_dir_all(tmp.join("img1"))
+        .with_context(|| format!("creating {}", tmp.display()))?;
+    let bar = crate::report::progress(
+        len as u64,
+        "{bar:30} {pos}/{len} frames warped {per_sec} {eta}",
+    );
+    (1..=len).into_par_iter().try_for_each(|f| -> Result<()> {
+        let src = seq.image_path(f as u32);
+        let img = image::open(&src)
+            .with_context(|| format!("{}: cannot read frame", src.display()))?
+            .to_rgb8();
+        if (img.width(), img.height()) != (w, h) {
+            bail!(
+                "{}: {}x{} but seqinfo.ini says {w}x{h}",
+                src.display(),
+                img.width(),
+                img.height()
+            );
+        }
+        let out = warp_image(img.as_raw(), w as usize, h as usize, &path_m[f - 1]);
+        let dst = tmp.join("img1").join(format!("{f:06}.jpg"));
+        let file =
+            std::fs::File::create(&dst).with_context(|| format!("creating {}", dst.display()))?;
+        let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(
+            std::io::BufWriter::new(file),
+            a.quality,
+        );
+        enc.encode(&out, w, h, image::ExtendedColorType::Rgb8)
+            .with_context(|| format!("writing {}", dst.display()))?;
+        bar.inc(1);
+        Ok(())
+    })?;
+    bar.finish_and_clear();
+    let size = (w as f64, h as f64);
+    let mut files: Vec<PathBuf> = vec![PathBuf::from("gt/gt.txt")];
+    if let Ok(rd) = std::fs::read_dir(seq.dir.join("det")) {
+        let mut dets: Vec<PathBuf> = rd
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "txt"))
+            .filter_map(|p| p.file_name().map(|n| PathBuf::from("det").join(n)))
+            .collect();
+        dets.sort();
+        files.extend(dets);
+    }
+    for rel in &files {
+        let src = seq.dir.join(rel);
+        let Ok(text) = std::fs::read_to_string(&src) else {
+            continue;
+        };
+        let warped = warp_rows(&src, &text, &path_m, size)?;
+        tnt_mot::records::write_atomic(&tmp.join(rel), warped.as_bytes())?;
+    }
+    let ini = format!(
+        "[Sequence]\nname={name}\nimDir=img1\nframeRate={}\nseqLength={len}\nimWidth={w}\nimHeight={h}\nimExt=.jpg\n",
+        seq.info.fps()
+    );
+    tnt_mot::records::write_atomic(&tmp.join("seqinfo.ini"), ini.as_bytes())?;
+    let mut cam_txt = String::from("# frame, M (source to output pixels, 3x3 row order)\n");
+    for (i, m) in path_m.iter().enumerate() {
+        let v: Vec<String> = (0..3)
+            .flat_map(|r| (0..3).map(move |c| (r, c)))
+            .map(|(r, c)| format!("{:.12e}", m[(r, c)]))
+            .collect();
+        cam_txt.push_str(&format!("{},{}\n", i + 1, v.join(",")));
+    }
+    tnt_mot::records::write_atomic(&tmp.join("camera.txt"), cam_txt.as_bytes())?;
+    if final_dir.exists() {
+        std::fs::remove_dir_all(&final_dir)
+            .with_context(|| format!("replacing {}", final_dir.display()))?;
+    }
+    std::fs::rename(&tmp, &final_dir)
+        .with_context(|| format!("moving into {}", final_dir.display()))?;
+    println!(
+        "wrote {} ({len} frames, speed {} px/frame, zoom {}, seed {})",
+        final_dir.display(),
+        a.speed,
+        a.zoom,
+        a.seed
+    );
+    Ok(())
+}
