@@ -69,6 +69,9 @@ pub struct TrackerConfig {
     /// Camera-motion compensation from the frames: `auto`, `epipolar`, `homography` or `velocity`
     /// (none; used whenever the sequence has no images).
     pub motion: crate::camera::MotionMode,
+    /// With image-based camera motion, build the graph, edge costs and interpolation in the frame
+    /// stabilised by the homographies (else in image coordinates).
+    pub camera_stabilise: bool,
     /// Frames of history (besides the current one) for constant-velocity prediction.
     pub linear_pred_frames: usize,
     /// Minimum appearance cosine similarity for a frame-to-frame match (used when embeddings exist).
@@ -146,6 +149,7 @@ impl Default for TrackerConfig {
             iou_thresh: 0.5,
             matcher: Matcher::Greedy,
             motion: crate::camera::MotionMode::Auto,
+            camera_stabilise: true,
             linear_pred_frames: 5,
             appearance_gate: 0.0,
             appearance_noise: 0.0,

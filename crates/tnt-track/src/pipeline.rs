@@ -144,7 +144,7 @@ pub fn tracklet_stage(
             epipolar: EpipolarOptions::default(),
         };
         let tracklets = generate(&dets, &off, len, &model, appearance, cfg);
-        let path = if camera_moves(steps) {
+        let path = if cfg.camera_stabilise && camera_moves(steps) {
             stabilised_path(steps, len, image.unwrap_or((1920.0, 1080.0)))
         } else {
             CameraPath::identity(len)
