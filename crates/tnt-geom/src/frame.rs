@@ -17,6 +17,8 @@ pub struct Gray {
     pub data: Vec<u8>,
     /// Full-resolution pixels per pixel here (1 = not downscaled).
     pub scale: usize,
+    /// Width and height of the frame before downscaling.
+    pub full: (usize, usize),
 }
 
 impl Gray {
@@ -51,6 +53,7 @@ impl Gray {
             height: h,
             data,
             scale: k,
+            full: (width, height),
         }
     }
 

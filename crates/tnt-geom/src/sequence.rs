@@ -49,13 +49,8 @@ fn frame_features(
     opts: &FeatureOptions,
 ) -> Result<FrameFeatures, GeomError> {
     let t0 = Instant::now();
-    let img = image::open(path).map_err(|e| GeomError::Image {
-        path: path.clone(),
-        msg: e.to_string(),
-    })?;
-    let rgb = img.to_rgb8();
-    let (w, h) = (rgb.width() as usize, rgb.height() as usize);
-    let gray = Gray::from_rgb(rgb.as_raw(), w, h, opts.max_width);
+    let gray = Gray::load(path, opts.max_width)?;
+    let (w, h) = gray.full;
     let t1 = Instant::now();
     let feats = extract(&gray, boxes, opts)?;
     Ok(FrameFeatures {
