@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use tnt_geom::sequence::{estimate_sequence, MotionOptions, StageTimes};
-use tnt_geom::{MotionKind, PairMotion};
+use tnt_geom::PairMotion;
 use tnt_mot::{BBox, Detection, SeqDir};
 use tnt_reid::cache::Fnv;
 use tnt_track::camera::MotionMode;
@@ -88,10 +88,7 @@ pub fn sequence_motion(
     let (m, times) = estimate_sequence(&frames, &boxes, &opts, &|k| bar.set_position(k as u64))
         .with_context(|| format!("{}: camera motion", seq.name()))?;
     bar.finish_and_clear();
-    let moving = m
-        .iter()
-        .filter(|s| matches!(s.kind, MotionKind::Homography | MotionKind::Epipolar))
-        .count();
+    let moving = m.iter().filter(|s| s.moves()).count();
     tracing::info!(
         seq = seq.name(),
         pairs = m.len(),

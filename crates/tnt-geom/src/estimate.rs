@@ -71,6 +71,20 @@ pub struct PairMotion {
 }
 
 impl PairMotion {
+    /// Whether the camera moved (a homography or epipolar estimate).
+    pub fn moves(&self) -> bool {
+        matches!(self.kind, MotionKind::Homography | MotionKind::Epipolar)
+    }
+
+    /// The point transfer to use: `h` when the camera moved, else the identity.
+    pub fn transfer(&self) -> Mat3 {
+        if self.moves() {
+            self.h
+        } else {
+            Mat3::identity()
+        }
+    }
+
     /// No estimate: the identity.
     pub fn unknown(matches: usize) -> PairMotion {
         PairMotion {

@@ -2,7 +2,7 @@
 //! and the point-to-epipolar-line distances. Convention (OpenCV's and the original code's):
 //! `x2ᵀ F x1 = 0`, so the epipolar line in frame 2 of a point `x1` of frame 1 is `l = F x1`.
 
-use crate::{mat_from, normaliser, null_vector9, Mat3, Pt};
+use crate::{mat_from, normalised, normaliser, null_vector9, Mat3, Pt};
 
 /// F from eight or more correspondences `p1[i] <-> p2[i]` for the indices given (least squares for
 /// more than eight), normalised to unit Frobenius norm; `None` for a degenerate set.
@@ -17,14 +17,8 @@ pub fn eight_point(p1: &[Pt], p2: &[Pt], idx: &[usize]) -> Option<Mat3> {
         .iter()
         .zip(&b)
         .map(|(x, y)| {
-            let (x1, y1) = (
-                t1[(0, 0)] * x[0] + t1[(0, 2)],
-                t1[(1, 1)] * x[1] + t1[(1, 2)],
-            );
-            let (x2, y2) = (
-                t2[(0, 0)] * y[0] + t2[(0, 2)],
-                t2[(1, 1)] * y[1] + t2[(1, 2)],
-            );
+            let [x1, y1] = normalised(&t1, *x);
+            let [x2, y2] = normalised(&t2, *y);
             [x2 * x1, x2 * y1, x2, y2 * x1, y2 * y1, y2, x1, y1, 1.0]
         })
         .collect();

@@ -2,7 +2,7 @@
 //! transfer error. Frames related by a pure camera rotation, a zoom or a dominant plane are related
 //! by a homography, which is where the fundamental matrix is ill-posed.
 
-use crate::{apply, mat_from, normaliser, null_vector9, Mat3, Pt};
+use crate::{apply, mat_from, normalised, normaliser, null_vector9, Mat3, Pt};
 
 /// Whether three points are (nearly) on one line.
 fn collinear(a: Pt, b: Pt, c: Pt) -> bool {
@@ -30,14 +30,8 @@ pub fn dlt(p1: &[Pt], p2: &[Pt], idx: &[usize]) -> Option<Mat3> {
     let (t1, t2) = (normaliser(&a), normaliser(&b));
     let mut rows = Vec::with_capacity(2 * a.len());
     for (x, y) in a.iter().zip(&b) {
-        let (x1, y1) = (
-            t1[(0, 0)] * x[0] + t1[(0, 2)],
-            t1[(1, 1)] * x[1] + t1[(1, 2)],
-        );
-        let (u, v) = (
-            t2[(0, 0)] * y[0] + t2[(0, 2)],
-            t2[(1, 1)] * y[1] + t2[(1, 2)],
-        );
+        let [x1, y1] = normalised(&t1, *x);
+        let [u, v] = normalised(&t2, *y);
         rows.push([-x1, -y1, -1.0, 0.0, 0.0, 0.0, u * x1, u * y1, u]);
         rows.push([0.0, 0.0, 0.0, -x1, -y1, -1.0, v * x1, v * y1, v]);
     }

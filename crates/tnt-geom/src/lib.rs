@@ -65,6 +65,11 @@ pub fn normaliser(pts: &[Pt]) -> Mat3 {
     Mat3::new(s, 0.0, -s * cx, 0.0, s, -s * cy, 0.0, 0.0, 1.0)
 }
 
+/// `p` under a normaliser from [`normaliser`] (a scale and a shift, no divide).
+pub(crate) fn normalised(t: &Mat3, p: Pt) -> Pt {
+    [t[(0, 0)] * p[0] + t[(0, 2)], t[(1, 1)] * p[1] + t[(1, 2)]]
+}
+
 /// The unit vector minimising `|A x|` for the rows given (the eigenvector of `AᵀA` with the smallest
 /// eigenvalue), and that eigenvalue over the largest (how close to a unique solution it is).
 pub(crate) fn null_vector9(rows: &[[f64; 9]]) -> ([f64; 9], f64) {

@@ -60,10 +60,8 @@ impl CameraModel<'_> {
 
     /// The homography of the step from `frame` to `frame + 1` (the identity where none applies).
     fn h(&self, frame: u32) -> Mat3 {
-        match self.step(frame) {
-            Some(s) if matches!(s.kind, MotionKind::Homography | MotionKind::Epipolar) => s.h,
-            _ => Mat3::identity(),
-        }
+        self.step(frame)
+            .map_or_else(Mat3::identity, PairMotion::transfer)
     }
 }
 
@@ -91,9 +89,10 @@ impl MotionModel for CameraModel<'_> {
             MotionMode::Epipolar => step.f.is_some(),
             MotionMode::Auto => step.kind == MotionKind::Epipolar,
         };
-        let moved = match step.kind {
-            MotionKind::Homography | MotionKind::Epipolar => transfer_box(&step.h, &own),
-            _ => own,
+        let moved = if step.moves() {
+            transfer_box(&step.h, &own)
+        } else {
+            own
         };
         match (use_f, step.f) {
             (true, Some(f)) => epipolar_box(&f, &own, &moved, &self.epipolar),
@@ -104,9 +103,7 @@ impl MotionModel for CameraModel<'_> {
 
 /// Whether any step moves the camera.
 pub fn camera_moves(steps: &[PairMotion]) -> bool {
-    steps
-        .iter()
-        .any(|s| matches!(s.kind, MotionKind::Homography | MotionKind::Epipolar))
+    steps.iter().any(PairMotion::moves)
 }
 
 /// The stabilised frame of local frames `1..=len` from the steps' homographies: each frame's chained
@@ -118,10 +115,9 @@ pub fn stabilised_path(steps: &[PairMotion], len: u32, image: (f64, f64)) -> Cam
     let mut maps = Vec::with_capacity(len as usize);
     maps.push((1.0, 0.0, 0.0));
     for f in 1..len {
-        let h = match steps.get(f as usize - 1) {
-            Some(s) if matches!(s.kind, MotionKind::Homography | MotionKind::Epipolar) => s.h,
-            _ => Mat3::identity(),
-        };
+        let h = steps
+            .get(f as usize - 1)
+            .map_or_else(Mat3::identity, PairMotion::transfer);
         if let Some(inv) = h.try_inverse() {
             g *= inv;
         }
