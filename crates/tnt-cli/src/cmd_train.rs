@@ -11,6 +11,7 @@ use tnt_track::edges::{edge_round, EdgeAugment, EdgePool, EdgeRound};
 use tnt_track::linear::{edge_features, LinearModel, FEATURE_NAMES};
 use tnt_track::rng::Rng;
 use tnt_track::training::{train_seq, PairSampler, SamplerConfig, TrainSeq};
+use tnt_track::window::AppearanceRows;
 
 use crate::nn::to_pair_batch;
 
@@ -90,6 +91,19 @@ pub struct TrainArgs {
     /// Location edge model under `--arch appearance` [default: the built-in linear model].
     #[arg(long)]
     pub base_model: Option<PathBuf>,
+    /// TrackletNet appearance rows d (0: location only). With d > 0 the network reads each box's
+    /// re-ID embedding through a whitened PCA to d rows, fitted on the training frames' gt boxes
+    /// and stored in the model file; only sequences with frame images train it.
+    #[arg(long, default_value_t = 0)]
+    pub appearance_rows: usize,
+    /// Add Gaussian noise of a standard deviation drawn from 0..this to the unit embeddings of
+    /// the training windows' appearance (0 = clean embeddings only).
+    #[arg(long, default_value_t = 0.0)]
+    pub appearance_noise: f64,
+    /// Override one field of the TrackletNet configuration, e.g. --net-set appearance_mean_after=3
+    /// or --net-set 'channels=[8,32,64]' (values are JSON; repeatable).
+    #[arg(long = "net-set", value_name = "KEY=VALUE")]
+    pub net_set: Vec<String>,
     #[command(flatten)]
     pub app: crate::appearance::AppearanceArgs,
 }
@@ -103,6 +117,10 @@ struct SeqData {
     dets: Vec<tnt_mot::Detection>,
     /// One embedding per detection (`--arch appearance` only).
     emb: Option<tnt_track::appearance::Embeddings>,
+    /// TrackletNet appearance rows per detection (`--appearance-rows` only).
+    det_rows: Option<AppearanceRows>,
+    /// TrackletNet appearance rows per gt record (`--appearance-rows` only), clean and noisy copies.
+    gt_rows: Vec<AppearanceRows>,
 }
 
 /// Reads every sequence's ground truth and detections (`--det`, scores normalised as `cfg` says).
@@ -127,6 +145,8 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
                 gt,
                 dets,
                 emb: None,
+                det_rows: None,
+                gt_rows: Vec::new(),
             })
         })
         .collect()
@@ -156,6 +176,7 @@ fn edge_pool(
                     edge_round(
                         &s.dets,
                         s.emb.as_ref(),
+                        s.det_rows.as_ref(),
                         &s.gt,
                         range,
                         s.image,
@@ -175,12 +196,24 @@ fn edge_pool(
     Ok(EdgePool::new(all))
 }
 
-/// Ground-truth trajectories of every sequence's `frames`, for gt-cut pairs.
-fn sequences(a: &TrainArgs, data: &[SeqData], frames: FrameSel) -> Result<Vec<TrainSeq>> {
+/// Ground-truth trajectories of every sequence's `frames`, for gt-cut pairs, with (at most
+/// `variants` of) their appearance rows.
+fn sequences(
+    a: &TrainArgs,
+    data: &[SeqData],
+    frames: FrameSel,
+    variants: usize,
+) -> Result<Vec<TrainSeq>> {
     let mut out = Vec::new();
     for (k, s) in data.iter().enumerate() {
         let (first, last) = frames.resolve(s.len)?;
-        out.push(train_seq(k, &s.gt, first, last, s.image));
+        let t = train_seq(k, &s.gt, first, last, s.image);
+        out.push(
+            s.gt_rows
+                .iter()
+                .take(variants)
+                .fold(t, |t, r| t.with_appearance(r.clone())),
+        );
     }
     if out.iter().all(|s| s.tracks.is_empty()) {
         bail!(
@@ -346,28 +379,152 @@ fn run_appearance(
     save_linear(&a.out, &model, &STACK_FEATURES, t0)
 }
 
+/// Embeds every sequence's detections and gt boxes, fits the whitened PCA to `d` rows on the
+/// training frames' gt boxes, and attaches the rows (gt rows also in noisy variants with
+/// `--appearance-noise`). Sequences without frame images are dropped.
+fn attach_appearance(
+    a: &TrainArgs,
+    data: &mut Vec<SeqData>,
+    d: usize,
+) -> Result<tnt_nn::Projection> {
+    use tnt_track::appearance::{pca, Embeddings};
+    let seqs: Vec<tnt_mot::SeqDir> = data.iter().map(|s| s.seq.clone()).collect();
+    let app = a.app.setup(&seqs)?.context(
+        "--appearance-rows needs sequences with frame images and a re-ID model (--reid-model)",
+    )?;
+    let mut gt_emb = Vec::new();
+    for s in data.iter_mut() {
+        s.emb = app.sequence(&s.seq, &s.seq.dir.join(&a.det), &s.dets)?;
+        let boxes: Vec<tnt_mot::Detection> =
+            s.gt.iter()
+                .map(|r| tnt_mot::Detection {
+                    frame: r.frame,
+                    bbox: r.bbox,
+                    score: 1.0,
+                })
+                .collect();
+        gt_emb.push(app.sequence(&s.seq, &s.seq.gt_path(), &boxes)?);
+    }
+    let mut kept = Vec::new();
+    let mut kept_emb = Vec::new();
+    for (s, e) in data.drain(..).zip(gt_emb) {
+        if let (Some(e), true) = (e, s.emb.is_some()) {
+            kept.push(s);
+            kept_emb.push(e);
+        }
+    }
+    *data = kept;
+    if data.is_empty() {
+        bail!("--appearance-rows: no sequence has frame images");
+    }
+    // The PCA sees the training frames' pedestrian boxes only.
+    let dim = tnt_reid::DIM;
+    let mut rows = Vec::new();
+    for (s, e) in data.iter().zip(&kept_emb) {
+        let (first, last) = a.frames.resolve(s.len)?;
+        for (i, r) in s.gt.iter().enumerate() {
+            if r.frame >= first
+                && r.frame <= last
+                && r.consider
+                && r.class == tnt_mot::records::PEDESTRIAN
+            {
+                rows.extend_from_slice(e.row(i));
+            }
+        }
+    }
+    let all = Embeddings::new(dim, rows).map_err(anyhow::Error::msg)?;
+    let fit = pca(&all, &[], d).map_err(anyhow::Error::msg)?;
+    eprintln!(
+        "appearance: whitened PCA {dim} -> {d} on {} training gt boxes ({:.1}% of the variance)",
+        all.len(),
+        100.0 * fit.explained
+    );
+    let proj = tnt_nn::Projection::new(dim, d, fit.mean, fit.basis)?;
+    let sigmas: Vec<f64> = if a.appearance_noise > 0.0 {
+        [0.0, 0.25, 0.5, 1.0]
+            .iter()
+            .map(|k| k * a.appearance_noise)
+            .collect()
+    } else {
+        vec![0.0]
+    };
+    let mut rng = Rng::new(a.seed ^ 0xa99e_a4a2);
+    for (s, e) in data.iter_mut().zip(kept_emb) {
+        let det = s.emb.as_ref().context("embeddings present")?;
+        s.det_rows =
+            Some(crate::nn::rows_through(Some(&proj), d, det).map_err(anyhow::Error::msg)?);
+        for &sigma in &sigmas {
+            let noisy = if sigma > 0.0 {
+                e.clone().into_noisy(sigma, &mut rng)
+            } else {
+                e.clone()
+            };
+            s.gt_rows
+                .push(crate::nn::rows_through(Some(&proj), d, &noisy).map_err(anyhow::Error::msg)?);
+        }
+    }
+    Ok(proj)
+}
+
+/// Applies `--net-set key=value` overrides (JSON values) to a network configuration.
+fn override_net(net: TrackletNetConfig, sets: &[String]) -> Result<TrackletNetConfig> {
+    if sets.is_empty() {
+        return Ok(net);
+    }
+    let mut v = serde_json::to_value(&net)?;
+    for s in sets {
+        let (k, val) = s
+            .split_once('=')
+            .with_context(|| format!("--net-set {s}: expected KEY=VALUE"))?;
+        let k = k.trim();
+        let obj = v.as_object_mut().context("network configuration")?;
+        if !obj.contains_key(k) {
+            bail!(
+                "--net-set {s}: no field `{k}` (fields: {})",
+                obj.keys().cloned().collect::<Vec<_>>().join(", ")
+            );
+        }
+        let parsed: serde_json::Value = serde_json::from_str(val.trim())
+            .with_context(|| format!("--net-set {s}: `{}` is not a JSON value", val.trim()))?;
+        obj.insert(k.to_string(), parsed);
+    }
+    let net: TrackletNetConfig =
+        serde_json::from_value(v).context("--net-set: the configuration no longer parses")?;
+    net.validate()?;
+    Ok(net)
+}
+
 /// Runs `tnt train`.
 pub fn run(a: TrainArgs) -> Result<()> {
     let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
-    let net = match a.arch.as_str() {
-        "fast" => TrackletNetConfig::fast(0),
-        "paper" => TrackletNetConfig::paper(0),
+    let d = a.appearance_rows;
+    let mut net = match a.arch.as_str() {
+        "fast" => TrackletNetConfig::fast(d),
+        "paper" => TrackletNetConfig::paper(d),
         "linear" => return run_linear(&a, &cfg, &load(&a, &cfg)?),
         "appearance" => return run_appearance(&a, &cfg, load(&a, &cfg)?),
         other => bail!("--arch {other}: expected fast, paper, linear or appearance"),
     };
-    let data = load(&a, &cfg)?;
-    let train = sequences(&a, &data, a.frames)?;
-    let val = sequences(&a, &data, a.val_frames)?;
+    net = override_net(net, &a.net_set)?;
+    let mut data = load(&a, &cfg)?;
+    let projection = if d > 0 {
+        net = net.with_projection(tnt_reid::DIM);
+        Some(attach_appearance(&a, &mut data, d)?)
+    } else {
+        None
+    };
+    let train = sequences(&a, &data, a.frames, usize::MAX)?;
+    let val = sequences(&a, &data, a.val_frames, 1)?;
     let scfg = SamplerConfig {
         window: net.window,
         hard_negatives: a.hard_negatives,
+        appearance_rows: d,
         ..Default::default()
     };
     let mut sampler = PairSampler::new(train, scfg.clone(), a.seed);
     // Validation on the tracker's own second-half edges (unaugmented): the pairs that matter.
     let val_edges = edge_pool(&data, &cfg, a.val_frames, 1, a.seed)?;
-    let val_edge_batch = to_pair_batch(val_edges.all(4, net.window), true);
+    let val_edge_batch = to_pair_batch(val_edges.all(net.rows(), net.window), true);
     if a.edges > 0.0 {
         let pool = edge_pool(&data, &cfg, a.frames, a.edge_rounds, a.seed)?;
         let (s, d) = pool.counts();
@@ -395,6 +552,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ..Default::default()
     };
     let mut trainer = Trainer::new(&net, tcfg).context("building the network")?;
+    if let Some(p) = projection {
+        trainer.set_projection(p)?;
+    }
     eprintln!(
         "training TrackletNet `{}` ({} parameters) for {} steps of {} pairs; validation: {} pairs from {}",
         a.arch,

@@ -2,10 +2,11 @@
 
 use rayon::prelude::*;
 use tnt_nn::{PairBatch, Scorer};
+use tnt_track::appearance::Embeddings;
 use tnt_track::cost::EdgeScorer;
 use tnt_track::graph::{window_order, Graph};
 use tnt_track::tracklet::Tracklet;
-use tnt_track::window::{track_features, Placement, TrackFeatures, WindowBatch};
+use tnt_track::window::{track_rows, AppearanceRows, Placement, TrackFeatures, WindowBatch};
 
 /// The shipped default model (`models/trackletnet-fast.safetensors`), trained by
 /// `tnt train ../shared/data/MOT17/train --arch fast --steps 10000 --decay-steps 4000 --seed 0 --checkpoint-every 10000 --out models/trackletnet-fast.safetensors`.
@@ -49,16 +50,24 @@ impl EdgeScorer for TrackletNetCost {
         tracklets: &[Tracklet],
         graph: &Graph,
         image: (f64, f64),
+        emb: Option<&Embeddings>,
     ) -> Result<Vec<f64>, String> {
         let cfg = self.scorer.config();
         let d = cfg.appearance_rows;
-        if d > 0 {
-            return Err(format!("this model expects {d} appearance rows; appearance embeddings are not available here"));
-        }
-        let none = |_: usize, _: &mut [f32]| {};
+        let rows = if d > 0 {
+            let e = emb.ok_or_else(|| {
+                format!(
+                    "this TrackletNet reads {d} appearance rows per box, but there are no \
+                     embeddings (it needs frame images and a re-ID model; or use a location-only model)"
+                )
+            })?;
+            Some(appearance_rows(self.scorer.model(), e)?)
+        } else {
+            None
+        };
         let feats: Vec<TrackFeatures> = tracklets
             .par_iter()
-            .map(|t| track_features(t, image, d, &none))
+            .map(|t| track_rows(t, image, rows.as_ref()))
             .collect();
         let mut costs = Vec::with_capacity(graph.edges.len());
         for chunk in graph.edges.chunks(self.chunk.max(1)) {
@@ -74,6 +83,47 @@ impl EdgeScorer for TrackletNetCost {
             costs.extend(scores.cost.iter().map(|&c| c as f64));
         }
         Ok(costs)
+    }
+
+    fn reads_appearance(&self) -> bool {
+        self.scorer.config().appearance_rows > 0
+    }
+}
+
+/// Every embedding's appearance rows as `model` reads them (see [`rows_through`]).
+pub fn appearance_rows(
+    model: &tnt_nn::TrackletNet,
+    e: &Embeddings,
+) -> Result<AppearanceRows, String> {
+    rows_through(model.projection(), model.config().appearance_rows, e)
+}
+
+/// `d` appearance rows per embedding: through the projection `p`, or the embedding itself when
+/// there is none and `d` equals the embedding size.
+pub fn rows_through(
+    p: Option<&tnt_nn::Projection>,
+    d: usize,
+    e: &Embeddings,
+) -> Result<AppearanceRows, String> {
+    match p {
+        Some(p) if p.input == e.dim() && p.rows == d => {
+            Ok(AppearanceRows::from_fn(e.len(), d, |i, out| {
+                p.project(e.row(i), out)
+            }))
+        }
+        Some(p) => Err(format!(
+            "the model projects {}-d embeddings to {} rows, these are {}-d and it reads {d}",
+            p.input,
+            p.rows,
+            e.dim()
+        )),
+        None if d == e.dim() => Ok(AppearanceRows::from_fn(e.len(), d, |i, out| {
+            out.copy_from_slice(e.row(i))
+        })),
+        None => Err(format!(
+            "the model reads {d} appearance rows without a projection, the embeddings are {}-d",
+            e.dim()
+        )),
     }
 }
 

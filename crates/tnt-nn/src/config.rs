@@ -39,6 +39,14 @@ pub struct TrackletNetConfig {
     /// Weight initialisation.
     #[serde(default)]
     pub init: Init,
+    /// Embedding size the model's stored projection reads (0: no projection; the caller supplies
+    /// the d appearance rows directly).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub appearance_input: usize,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 fn default_mean_after() -> usize {
@@ -61,6 +69,7 @@ impl TrackletNetConfig {
             shared_location_branch: false,
             appearance_mean_after: 3,
             init: Init::He,
+            appearance_input: 0,
         }
     }
 
@@ -77,6 +86,7 @@ impl TrackletNetConfig {
             shared_location_branch: true,
             appearance_mean_after: 1,
             init: Init::He,
+            appearance_input: 0,
         }
     }
 
@@ -140,7 +150,19 @@ impl TrackletNetConfig {
                 self.appearance_mean_after
             ));
         }
+        if self.appearance_input > 0 && self.appearance_rows == 0 {
+            return bad(format!(
+                "appearance_input {} needs appearance rows",
+                self.appearance_input
+            ));
+        }
         Ok(())
+    }
+
+    /// The same network reading `input`-d embeddings through a stored projection to its d rows.
+    pub fn with_projection(mut self, input: usize) -> Self {
+        self.appearance_input = input;
+        self
     }
 
     /// Multiply-accumulates per pair of one forward pass (convolutions and FC layers).

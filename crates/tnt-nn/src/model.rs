@@ -8,6 +8,7 @@ use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::config::{Init, TrackletNetConfig};
 use crate::error::{NnError, Result};
+use crate::projection::{Projection, BASIS_TENSOR, MEAN_TENSOR};
 use crate::rng::Rng;
 
 /// One temporal convolution (kernel 1×k, stride 1, 'same' zero padding).
@@ -236,6 +237,9 @@ pub struct TrackletNet {
     /// Run each layer's kernels as one zero-padded conv (same arithmetic; a speed choice).
     #[module(skip)]
     pub(crate) fused: bool,
+    /// The embedding-to-rows projection (present when `config.appearance_input > 0`).
+    #[module(skip)]
+    pub(crate) projection: Option<Projection>,
 }
 
 /// Whether running each layer's kernels as one conv of the largest size pays off: when the
@@ -260,14 +264,20 @@ pub(crate) struct InitSource {
 }
 
 impl TensorSource for InitSource {
-    fn take(
-        &mut self,
-        _name: &str,
-        shape: &[usize],
-        fan_in: usize,
-        bias: bool,
-    ) -> Result<Vec<f32>> {
+    fn take(&mut self, name: &str, shape: &[usize], fan_in: usize, bias: bool) -> Result<Vec<f32>> {
         let n: usize = shape.iter().product();
+        if name == BASIS_TENSOR {
+            // Placeholder until a fitted projection is set: the first rows of the identity.
+            let (rows, input) = (shape[0], shape[1]);
+            let mut v = vec![0.0f32; n];
+            for r in 0..rows.min(input) {
+                v[r * input + r] = 1.0;
+            }
+            return Ok(v);
+        }
+        if name == MEAN_TENSOR {
+            return Ok(vec![0.0; n]);
+        }
         let (std, b) = match self.init {
             Init::Paper => (0.1, 0.1),
             Init::He => ((2.0 / fan_in as f64).sqrt(), 0.0),
@@ -390,13 +400,41 @@ impl TrackletNet {
             fc.push(Dense { weight, bias });
             width = h;
         }
+        let projection = if config.appearance_input > 0 {
+            let (input, rows) = (config.appearance_input, config.appearance_rows);
+            let mean = src.take(MEAN_TENSOR, &[input], input, true)?;
+            let basis = src.take(BASIS_TENSOR, &[rows, input], input, false)?;
+            Some(Projection::new(input, rows, mean, basis)?)
+        } else {
+            None
+        };
         Ok(TrackletNet {
             location,
             appearance,
             fc,
             config: config.clone(),
             fused: default_fused(config),
+            projection,
         })
+    }
+
+    /// The stored embedding-to-rows projection, if the network reads embeddings through one.
+    pub fn projection(&self) -> Option<&Projection> {
+        self.projection.as_ref()
+    }
+
+    /// Replaces the stored projection (e.g. with a PCA fitted on training embeddings); its sizes
+    /// must be the config's `appearance_input` and `appearance_rows`.
+    pub fn set_projection(&mut self, p: Projection) -> Result<()> {
+        let (input, rows) = (self.config.appearance_input, self.config.appearance_rows);
+        if input == 0 || p.input != input || p.rows != rows {
+            return Err(NnError::Config(format!(
+                "a {} -> {} projection does not fit a network reading {input}-d embeddings into {rows} rows",
+                p.input, p.rows
+            )));
+        }
+        self.projection = Some(p);
+        Ok(())
     }
 
     /// The architecture of this network.
@@ -530,6 +568,10 @@ impl TrackletNet {
                 bb.dims().to_vec(),
                 vals(bb.into_data()),
             ));
+        }
+        if let Some(p) = &self.projection {
+            out.push((MEAN_TENSOR.into(), vec![p.input], p.mean.clone()));
+            out.push((BASIS_TENSOR.into(), vec![p.rows, p.input], p.basis.clone()));
         }
         out
     }

@@ -185,6 +185,14 @@ impl Trainer {
         Ok((loss.into_scalar_f32(), acc, probs))
     }
 
+    /// Sets the network's fixed embedding-to-rows projection (see [`TrackletNet::set_projection`]).
+    pub fn set_projection(&mut self, p: crate::Projection) -> Result<()> {
+        self.model
+            .as_mut()
+            .expect("model present between steps")
+            .set_projection(p)
+    }
+
     /// An inference copy of the current network (no autodiff), on the trainer's device.
     pub fn model(&self) -> TrackletNet {
         self.net().valid()

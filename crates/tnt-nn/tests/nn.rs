@@ -35,6 +35,7 @@ fn tiny(d: usize, shared: bool, mean_after: usize) -> TrackletNetConfig {
         shared_location_branch: shared,
         appearance_mean_after: mean_after,
         init: Init::He,
+        appearance_input: 0,
     }
 }
 
@@ -243,6 +244,50 @@ fn save_load_round_trip_is_exact() {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
+    }
+}
+
+#[test]
+fn the_appearance_projection_travels_with_the_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tiny(2, true, 1).with_projection(3);
+    let mut net = TrackletNet::new(&cfg, &cpu_device(), 5).unwrap();
+    // The placeholder before a fit: the first rows of the identity, no centring.
+    let p0 = net.projection().unwrap().clone();
+    assert_eq!(p0.basis, vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    let fitted = Projection::new(
+        3,
+        2,
+        vec![0.5, 0.0, 0.0],
+        vec![1.0, 2.0, 0.0, 0.0, 1.0, -1.0],
+    )
+    .unwrap();
+    net.set_projection(fitted.clone()).unwrap();
+    assert!(net
+        .set_projection(Projection::new(4, 2, vec![0.0; 4], vec![0.0; 8]).unwrap())
+        .is_err());
+    let path = dir.path().join("p.safetensors");
+    net.save(&path).unwrap();
+    let (cfg2, net2) = load(&path).unwrap();
+    assert_eq!(cfg2.appearance_input, 3);
+    assert_eq!(net2.projection(), Some(&fitted));
+    let mut out = [0.0f32; 2];
+    fitted.project(&[1.5, 1.0, 1.0], &mut out);
+    assert_eq!(out, [3.0, 0.0]);
+    // A location-only config keeps its old JSON (no appearance_input key), so old files and
+    // re-trained files stay byte-identical.
+    let json = serde_json::to_string(&TrackletNetConfig::fast(0)).unwrap();
+    assert!(!json.contains("appearance_input"), "{json}");
+    // Weights without the projection: the error names the missing tensor.
+    let map: HashMap<String, (Vec<usize>, Vec<f32>)> = net2
+        .named_tensors()
+        .into_iter()
+        .filter(|(n, _, _)| n != BASIS_TENSOR)
+        .map(|(n, s, v)| (n, (s, v)))
+        .collect();
+    match TrackletNet::from_tensors(&cfg, &cpu_device(), &map) {
+        Err(NnError::MissingTensor(n)) => assert_eq!(n, BASIS_TENSOR),
+        other => panic!("expected a missing-tensor error, got {other:?}"),
     }
 }
 

@@ -155,6 +155,94 @@ pub fn stacked_cost(model: &LinearModel, location_cost: f64, app: [f64; 2]) -> f
     -model.logit(&stack_features(-location_cost, app))
 }
 
+/// A whitened principal-component projection of embeddings to `d` rows: `rows = basis · (e − mean)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pca {
+    /// Embedding size.
+    pub dim: usize,
+    /// Number of components kept.
+    pub d: usize,
+    /// Mean embedding (`dim`).
+    pub mean: Vec<f32>,
+    /// Components scaled by 1/sqrt(variance), strongest first (`d x dim`, row-major).
+    pub basis: Vec<f32>,
+    /// Variance along each kept component.
+    pub variances: Vec<f64>,
+    /// Fraction of the total variance the kept components explain.
+    pub explained: f64,
+}
+
+/// Fits a whitened PCA with `d` components to the rows `idx` of `emb` (all rows if empty).
+/// Component signs are fixed (largest-magnitude entry positive), so the fit is deterministic.
+pub fn pca(emb: &Embeddings, idx: &[usize], d: usize) -> Result<Pca, String> {
+    let dim = emb.dim();
+    let all: Vec<usize>;
+    let idx = if idx.is_empty() {
+        all = (0..emb.len()).collect();
+        &all
+    } else {
+        idx
+    };
+    if d == 0 || d > dim {
+        return Err(format!("cannot keep {d} components of {dim}-d embeddings"));
+    }
+    if idx.len() <= d {
+        return Err(format!(
+            "{} embeddings are too few for {d} principal components",
+            idx.len()
+        ));
+    }
+    let n = idx.len();
+    let mut mean = vec![0.0f64; dim];
+    for &i in idx {
+        mean.iter_mut()
+            .zip(emb.row(i))
+            .for_each(|(m, &x)| *m += x as f64);
+    }
+    mean.iter_mut().for_each(|m| *m /= n as f64);
+    let x = nalgebra::DMatrix::<f64>::from_fn(n, dim, |r, c| emb.row(idx[r])[c] as f64 - mean[c]);
+    let cov = (x.transpose() * &x) / (n - 1) as f64;
+    let eig = nalgebra::SymmetricEigen::new(cov);
+    let mut order: Vec<usize> = (0..dim).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let total: f64 = eig.eigenvalues.iter().map(|v| v.max(0.0)).sum();
+    let mut basis = Vec::with_capacity(d * dim);
+    let mut variances = Vec::with_capacity(d);
+    for &k in &order[..d] {
+        let var = eig.eigenvalues[k].max(1e-12);
+        let v = eig.eigenvectors.column(k);
+        let big = v
+            .iter()
+            .fold(0.0f64, |m, &x| if x.abs() > m.abs() { x } else { m });
+        let sign = if big < 0.0 { -1.0 } else { 1.0 };
+        basis.extend(v.iter().map(|&x| (sign * x / var.sqrt()) as f32));
+        variances.push(var);
+    }
+    let explained = variances.iter().sum::<f64>() / total.max(1e-12);
+    Ok(Pca {
+        dim,
+        d,
+        mean: mean.iter().map(|&m| m as f32).collect(),
+        basis,
+        variances,
+        explained,
+    })
+}
+
+impl Pca {
+    /// Writes the `d` projected rows of embedding `e`.
+    pub fn project(&self, e: &[f32], out: &mut [f32]) {
+        for (o, b) in out.iter_mut().zip(self.basis.chunks_exact(self.dim)) {
+            *o = e
+                .iter()
+                .zip(&self.mean)
+                .zip(b)
+                .map(|((x, m), w)| (x - m) * w)
+                .sum();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -182,6 +270,38 @@ mod tests {
         assert!(Embeddings::new(2, vec![f32::NAN, 1.0]).is_err());
         let s = e.select(&[2, 0]);
         assert_eq!(s.row(1), e.row(0));
+    }
+
+    #[test]
+    fn pca_finds_the_strong_direction_and_whitens() {
+        // Points spread 10x more along (1, 1, 0) than along (1, -1, 0), a little along z.
+        let mut rng = crate::rng::Rng::new(4);
+        let mut data = Vec::new();
+        for _ in 0..2000 {
+            let (a, b, c) = (rng.normal(), 0.1 * rng.normal(), 0.01 * rng.normal());
+            data.extend([(5.0 + a + b) as f32, (5.0 + a - b) as f32, (5.0 + c) as f32]);
+        }
+        // Rows are unit-normalised by Embeddings::new; the structure survives.
+        let e = Embeddings::new(3, data).unwrap();
+        let p = pca(&e, &[], 2).unwrap();
+        assert!(p.variances[0] > 20.0 * p.variances[1], "{:?}", p.variances);
+        assert!(p.explained > 0.99, "{}", p.explained);
+        let dir: Vec<f32> = p.basis[..3].to_vec();
+        let n = dir.iter().map(|x| x * x).sum::<f32>().sqrt();
+        assert!((dir[0] / n - dir[1] / n).abs() < 0.05, "{dir:?}");
+        // Whitened: each projected row has unit variance over the data.
+        for k in 0..2 {
+            let mut s2 = 0.0f64;
+            let mut out = [0.0f32; 2];
+            for i in 0..e.len() {
+                p.project(e.row(i), &mut out);
+                s2 += (out[k] as f64).powi(2);
+            }
+            let var = s2 / (e.len() - 1) as f64;
+            assert!((var - 1.0).abs() < 0.02, "row {k}: variance {var}");
+        }
+        assert!(pca(&e, &[0, 1], 2).is_err());
+        assert!(pca(&e, &[], 4).is_err());
     }
 
     #[test]

@@ -3,19 +3,27 @@
 
 use rayon::prelude::*;
 
+use crate::appearance::Embeddings;
 use crate::config::TrackerConfig;
 use crate::graph::{boundary_error, Graph};
 use crate::tracklet::Tracklet;
 
 /// Scores every edge of a graph: cost = log((1-p)/p), negative for likely-same pairs.
 pub trait EdgeScorer: Sync {
-    /// One cost per `graph.edges[k]`; `image` is the frame size `(width, height)`.
+    /// One cost per `graph.edges[k]`; `image` is the frame size `(width, height)`; `emb` holds
+    /// one embedding per detection that the tracklets' `sources` index, when there are images.
     fn costs(
         &self,
         tracklets: &[Tracklet],
         graph: &Graph,
         image: (f64, f64),
+        emb: Option<&Embeddings>,
     ) -> Result<Vec<f64>, String>;
+
+    /// Whether the costs already read appearance (then no appearance model is stacked on them).
+    fn reads_appearance(&self) -> bool {
+        false
+    }
 }
 
 /// A hand-made motion cost: `-(bias - w_err * e - w_size * |ln(h1/h2)| - w_gap * gap / max_gap)`,
@@ -62,6 +70,7 @@ impl EdgeScorer for MotionCost {
         tracklets: &[Tracklet],
         graph: &Graph,
         _image: (f64, f64),
+        _emb: Option<&Embeddings>,
     ) -> Result<Vec<f64>, String> {
         Ok(pairwise(tracklets, graph, |a, b| self.pair(a, b)))
     }

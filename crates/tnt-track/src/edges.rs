@@ -12,7 +12,7 @@ use crate::motion::ConstantVelocity;
 use crate::pipeline::{local_window, tracklet_stage};
 use crate::rng::Rng;
 use crate::tracklet::{associate, Tracklet};
-use crate::window::{track_features, Placement, TrackFeatures, WindowBatch};
+use crate::window::{track_rows, AppearanceRows, Placement, TrackFeatures, WindowBatch};
 
 /// What ground truth says a tracklet is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,11 +126,13 @@ pub struct EdgeRound {
 /// Generates tracklets from `dets` (frames `first..=last`, renumbered from 1) with `cfg`, after the
 /// round's augmentation, builds the graph and labels its edges with `gt` (same frames). With
 /// `emb` (one row per entry of `dets`) the frame-to-frame links are gated by appearance as in
-/// tracking and every tracklet's appearance is kept.
+/// tracking and every tracklet's appearance is kept; with `rows` (TrackletNet appearance rows,
+/// one per entry of `dets`) the windows carry them after the location rows.
 #[allow(clippy::too_many_arguments)]
 pub fn edge_round(
     dets: &[Detection],
     emb: Option<&Embeddings>,
+    rows: Option<&AppearanceRows>,
     gt: &[GtRecord],
     (first, last): (u32, u32),
     image: (f64, f64),
@@ -177,10 +179,10 @@ pub fn edge_round(
     // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).
     let tracklets = stage.path.working(&stage.tracklets).into_owned();
     let graph = build(&tracklets, cfg);
-    let none = |_: usize, _: &mut [f32]| {};
+    let rows = rows.map(|r| r.select(&idx));
     let features = tracklets
         .iter()
-        .map(|t| track_features(t, image, 0, &none))
+        .map(|t| track_rows(t, image, rows.as_ref()))
         .collect();
     let edges = graph
         .edges
@@ -319,6 +321,7 @@ mod tests {
         let mut rng = Rng::new(1);
         let r = edge_round(
             &dets,
+            None,
             None,
             &g,
             (1, 60),

@@ -272,6 +272,7 @@ impl EdgeScorer for LinearCost {
         tracklets: &[Tracklet],
         graph: &Graph,
         image: (f64, f64),
+        _emb: Option<&crate::appearance::Embeddings>,
     ) -> Result<Vec<f64>, String> {
         Ok(pairwise(tracklets, graph, |a, b| {
             -self.model.logit(&edge_features(a, b, &self.cfg, image.1))

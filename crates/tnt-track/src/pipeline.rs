@@ -223,8 +223,13 @@ pub fn track(
     let graph = build(work, cfg);
     stats.edges = graph.edges.len();
     let t2 = Instant::now();
-    let mut costs = scorer.costs(work, &graph, seq.image.unwrap_or((1920.0, 1080.0)))?;
-    if let (Some(e), Some(m)) = (&emb, app_model) {
+    let mut costs = scorer.costs(
+        work,
+        &graph,
+        seq.image.unwrap_or((1920.0, 1080.0)),
+        emb.as_ref(),
+    )?;
+    if let (Some(e), Some(m), false) = (&emb, app_model, scorer.reads_appearance()) {
         stack_appearance(work, &graph, e, m, &mut costs);
     }
     if cfg.edge_offset != 0.0 {

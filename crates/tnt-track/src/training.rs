@@ -7,7 +7,7 @@ use tnt_mot::{BBox, GtRecord};
 
 use crate::rng::Rng;
 use crate::tracklet::Tracklet;
-use crate::window::{track_features, Placement, TrackFeatures, WindowBatch};
+use crate::window::{track_rows, AppearanceRows, Placement, TrackFeatures, WindowBatch};
 
 /// One ground-truth trajectory (a contiguous run of frames of one object).
 #[derive(Debug, Clone)]
@@ -22,6 +22,8 @@ pub struct GtTrack {
     pub boxes: Vec<BBox>,
     /// Visibility per frame, recomputed as 1 - max IoU with any other gt box in the frame.
     pub vis: Vec<f64>,
+    /// Index of each frame's record in the gt slice the track was built from (for appearance).
+    pub sources: Vec<usize>,
 }
 
 impl GtTrack {
@@ -38,6 +40,9 @@ pub struct TrainSeq {
     pub image: (f64, f64),
     /// Its trajectories.
     pub tracks: Vec<GtTrack>,
+    /// TrackletNet appearance rows of every gt record (indexed like the gt slice): none, or one
+    /// or more variants (e.g. clean and noisy), one drawn per window.
+    pub appearance: Vec<AppearanceRows>,
 }
 
 /// Builds trajectories from gt records restricted to frames `first..=last` (pedestrians with consider=1).
@@ -48,10 +53,13 @@ pub fn train_seq(
     last: u32,
     image: (f64, f64),
 ) -> TrainSeq {
-    let keep: Vec<&GtRecord> = gt
-        .iter()
-        .filter(|r| r.frame >= first && r.frame <= last && r.consider && r.class == PEDESTRIAN)
+    let kept: Vec<usize> = (0..gt.len())
+        .filter(|&i| {
+            let r = &gt[i];
+            r.frame >= first && r.frame <= last && r.consider && r.class == PEDESTRIAN
+        })
         .collect();
+    let keep: Vec<&GtRecord> = kept.iter().map(|&i| &gt[i]).collect();
     // Recomputed visibility, per frame.
     let mut vis = vec![1.0f64; keep.len()];
     let mut by_frame: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
@@ -78,6 +86,7 @@ pub fn train_seq(
             Some(t) if t.id == r.id && t.end() + 1 == r.frame => {
                 t.boxes.push(r.bbox);
                 t.vis.push(vis[i]);
+                t.sources.push(kept[i]);
             }
             _ => tracks.push(GtTrack {
                 seq,
@@ -85,11 +94,24 @@ pub fn train_seq(
                 start: r.frame,
                 boxes: vec![r.bbox],
                 vis: vec![vis[i]],
+                sources: vec![kept[i]],
             }),
         }
     }
     tracks.retain(|t| t.boxes.len() >= 2);
-    TrainSeq { image, tracks }
+    TrainSeq {
+        image,
+        tracks,
+        appearance: Vec::new(),
+    }
+}
+
+impl TrainSeq {
+    /// The same sequence with one more variant of appearance rows for its gt records.
+    pub fn with_appearance(mut self, rows: AppearanceRows) -> TrainSeq {
+        self.appearance.push(rows);
+        self
+    }
 }
 
 /// Sampling parameters (the original code's values by default).
@@ -114,6 +136,9 @@ pub struct SamplerConfig {
     pub hard_negatives: f64,
     /// The tracker settings whose neighbour gate defines hard negatives.
     pub gate: crate::config::TrackerConfig,
+    /// Appearance rows per window (0: location only). Sequences without appearance rows are not
+    /// sampled when this is positive.
+    pub appearance_rows: usize,
 }
 
 impl Default for SamplerConfig {
@@ -128,6 +153,7 @@ impl Default for SamplerConfig {
             gap_noise: true,
             hard_negatives: 0.0,
             gate: crate::config::TrackerConfig::default(),
+            appearance_rows: 0,
         }
     }
 }
@@ -164,7 +190,16 @@ impl PairSampler {
             .collect();
         let seq_weights = seqs
             .iter()
-            .map(|s| s.tracks.iter().map(|t| t.boxes.len() as f64).sum())
+            .map(|s| {
+                let usable = cfg.appearance_rows == 0
+                    || (!s.appearance.is_empty()
+                        && s.appearance.iter().all(|a| a.d == cfg.appearance_rows));
+                if usable {
+                    s.tracks.iter().map(|t| t.boxes.len() as f64).sum()
+                } else {
+                    0.0
+                }
+            })
             .collect();
         PairSampler {
             seqs,
@@ -215,7 +250,7 @@ impl PairSampler {
                 Some(tr) if tr.end() + 1 == f && self.rng.uniform() < keep => {
                     tr.boxes.push(jb);
                     tr.scores.push(1.0);
-                    tr.sources.push(0);
+                    tr.sources.push(track.sources[k]);
                 }
                 _ => {
                     out.extend(cur.take());
@@ -223,7 +258,7 @@ impl PairSampler {
                         start: f,
                         boxes: vec![jb],
                         scores: vec![1.0],
-                        sources: vec![0],
+                        sources: vec![track.sources[k]],
                     });
                 }
             }
@@ -268,7 +303,7 @@ impl PairSampler {
 
     /// One balanced batch of `n` windows (n/2 positives, labelled 0; n/2 negatives, labelled 1).
     pub fn batch(&mut self, n: usize) -> WindowBatch {
-        let mut out = WindowBatch::new(4, self.cfg.window);
+        let mut out = WindowBatch::new(4 + self.cfg.appearance_rows, self.cfg.window);
         let c = self.rng.range(self.cfg.connect.0, self.cfg.connect.1);
         let total: f64 = self.seq_weights.iter().sum();
         if total <= 0.0 {
@@ -321,9 +356,14 @@ impl PairSampler {
                     None => continue,
                 }
             };
-            let none = |_: usize, _: &mut [f32]| {};
-            let fa: TrackFeatures = track_features(&x, image, 0, &none);
-            let fb: TrackFeatures = track_features(&y, image, 0, &none);
+            let variants = self.seqs[s].appearance.len();
+            let rows = match variants {
+                0 => None,
+                1 => self.seqs[s].appearance.first(),
+                n => self.seqs[s].appearance.get(self.rng.below(n)),
+            };
+            let fa: TrackFeatures = track_rows(&x, image, rows);
+            let fb: TrackFeatures = track_rows(&y, image, rows);
             let noise = self.cfg.gap_noise;
             let mut r = Rng::new(self.rng.next_u64());
             out.push(

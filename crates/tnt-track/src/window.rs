@@ -71,6 +71,60 @@ pub fn track_features(
     }
 }
 
+/// Per-detection appearance rows for TrackletNet (`n x d`, already projected from embeddings).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AppearanceRows {
+    /// Rows per detection.
+    pub d: usize,
+    /// `n * d` values, detection-major.
+    pub values: Vec<f32>,
+}
+
+impl AppearanceRows {
+    /// `n` detections' rows, `write(i, out)` filling detection `i`'s `d` values (in parallel).
+    pub fn from_fn(n: usize, d: usize, write: impl Fn(usize, &mut [f32]) + Sync) -> AppearanceRows {
+        use rayon::prelude::*;
+        let mut values = vec![0.0f32; n * d];
+        if d > 0 {
+            values
+                .par_chunks_mut(d)
+                .enumerate()
+                .for_each(|(i, r)| write(i, r));
+        }
+        AppearanceRows { d, values }
+    }
+    /// Number of detections.
+    pub fn len(&self) -> usize {
+        self.values.len() / self.d.max(1)
+    }
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+    /// Detection `i`'s rows.
+    pub fn row(&self, i: usize) -> &[f32] {
+        &self.values[i * self.d..(i + 1) * self.d]
+    }
+    /// The rows of detections `idx`, in that order.
+    pub fn select(&self, idx: &[usize]) -> AppearanceRows {
+        let mut values = Vec::with_capacity(idx.len() * self.d);
+        for &i in idx {
+            values.extend_from_slice(self.row(i));
+        }
+        AppearanceRows { d: self.d, values }
+    }
+}
+
+/// A tracklet's feature rows: 4 location rows, then its detections' appearance rows if given.
+pub fn track_rows(t: &Tracklet, image: (f64, f64), rows: Option<&AppearanceRows>) -> TrackFeatures {
+    match rows {
+        Some(a) if a.d > 0 => {
+            track_features(t, image, a.d, &|i, out| out.copy_from_slice(a.row(i)))
+        }
+        _ => track_features(t, image, 0, &|_, _| {}),
+    }
+}
+
 /// Where the window is placed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Placement {
