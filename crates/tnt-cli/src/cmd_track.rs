@@ -92,17 +92,26 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
             }))
         }
         CostKind::Trackletnet => {
-            let scorer = match model {
-                Some(path) => tnt_nn::Scorer::load(path).with_context(|| {
-                    format!("{}: cannot load the TrackletNet model", path.display())
-                })?,
-                None => {
-                    crate::nn::default_scorer().context("loading the built-in TrackletNet model")?
-                }
-            }
-            .with_batch_size(cfg.batch_size);
+            let (scorer, app) = match model {
+                Some(path) => (
+                    tnt_nn::Scorer::load(path).with_context(|| {
+                        format!("{}: cannot load the TrackletNet model", path.display())
+                    })?,
+                    None,
+                ),
+                None => (
+                    crate::nn::default_scorer()
+                        .context("loading the built-in TrackletNet model")?,
+                    Some(
+                        crate::nn::default_app_scorer()
+                            .context("loading the built-in appearance TrackletNet model")?
+                            .with_batch_size(cfg.batch_size),
+                    ),
+                ),
+            };
             Ok(Box::new(crate::nn::TrackletNetCost {
-                scorer,
+                scorer: scorer.with_batch_size(cfg.batch_size),
+                app,
                 chunk: cfg.batch_size.max(1) * 4,
             }))
         }

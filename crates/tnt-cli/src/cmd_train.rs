@@ -24,8 +24,9 @@ Example (the shipped default model):
 Training pairs are drawn from the ground truth of --frames (default first-half: the protocol of
 ../shared/data/README.md trains on first halves only); validation pairs from --val-frames.")]
 pub struct TrainArgs {
-    /// A benchmark root (or one sequence) with gt/gt.txt.
-    pub data: PathBuf,
+    /// Benchmark roots or sequence folders with gt/gt.txt (one or more).
+    #[arg(required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
     /// Output model file (safetensors with the configuration inside).
     #[arg(long)]
     pub out: PathBuf,
@@ -100,6 +101,15 @@ pub struct TrainArgs {
     /// the training windows' appearance (0 = clean embeddings only).
     #[arg(long, default_value_t = 0.0)]
     pub appearance_noise: f64,
+    /// With --appearance-rows: give sequences without frame images simulated appearance rows
+    /// (identity means, drift and noise measured on the real embeddings of the training frames)
+    /// instead of leaving them out.
+    #[arg(long)]
+    pub simulate_appearance: bool,
+    /// With --appearance-rows 512: feed the raw embedding rows (the original network's input)
+    /// instead of a whitened PCA.
+    #[arg(long = "raw-appearance-rows")]
+    pub raw_rows: bool,
     /// Override one field of the TrackletNet configuration, e.g. --net-set appearance_mean_after=3
     /// or --net-set 'channels=[8,32,64]' (values are JSON; repeatable).
     #[arg(long = "net-set", value_name = "KEY=VALUE")]
@@ -117,8 +127,9 @@ struct SeqData {
     dets: Vec<tnt_mot::Detection>,
     /// One embedding per detection (`--arch appearance` only).
     emb: Option<tnt_track::appearance::Embeddings>,
-    /// TrackletNet appearance rows per detection (`--appearance-rows` only).
-    det_rows: Option<AppearanceRows>,
+    /// TrackletNet appearance rows per detection (`--appearance-rows` only): clean, then noisy
+    /// variants; edge round r uses variant r mod their number.
+    det_rows: Vec<AppearanceRows>,
     /// TrackletNet appearance rows per gt record (`--appearance-rows` only), clean and noisy copies.
     gt_rows: Vec<AppearanceRows>,
 }
@@ -126,7 +137,10 @@ struct SeqData {
 /// Reads every sequence's ground truth and detections (`--det`, scores normalised as `cfg` says).
 fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
     use rayon::prelude::*;
-    let seqs = tnt_mot::discover(&a.data, None)?;
+    let mut seqs = Vec::new();
+    for root in &a.data {
+        seqs.extend(tnt_mot::discover(root, None)?);
+    }
     seqs.into_par_iter()
         .map(|seq| {
             let len = seq.info.seq_length;
@@ -145,7 +159,7 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
                 gt,
                 dets,
                 emb: None,
-                det_rows: None,
+                det_rows: Vec::new(),
                 gt_rows: Vec::new(),
             })
         })
@@ -176,7 +190,7 @@ fn edge_pool(
                     edge_round(
                         &s.dets,
                         s.emb.as_ref(),
-                        s.det_rows.as_ref(),
+                        s.det_rows.get(r % s.det_rows.len().max(1)),
                         &s.gt,
                         range,
                         s.image,
@@ -218,7 +232,11 @@ fn sequences(
     if out.iter().all(|s| s.tracks.is_empty()) {
         bail!(
             "{}: no ground-truth trajectories in the selected frames",
-            a.data.display()
+            a.data
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     Ok(out)
@@ -380,13 +398,14 @@ fn run_appearance(
 }
 
 /// Embeds every sequence's detections and gt boxes, fits the whitened PCA to `d` rows on the
-/// training frames' gt boxes, and attaches the rows (gt rows also in noisy variants with
-/// `--appearance-noise`). Sequences without frame images are dropped.
+/// training frames' gt boxes (none with --raw-appearance-rows), and attaches the rows (also in
+/// noisy variants with --appearance-noise). Sequences without frame images are dropped or, with
+/// --simulate-appearance, given simulated rows. Returns the projection to store in the model.
 fn attach_appearance(
     a: &TrainArgs,
     data: &mut Vec<SeqData>,
     d: usize,
-) -> Result<tnt_nn::Projection> {
+) -> Result<Option<tnt_nn::Projection>> {
     use tnt_track::appearance::{pca, Embeddings};
     let seqs: Vec<tnt_mot::SeqDir> = data.iter().map(|s| s.seq.clone()).collect();
     let app = a.app.setup(&seqs)?.context(
@@ -405,18 +424,29 @@ fn attach_appearance(
                 .collect();
         gt_emb.push(app.sequence(&s.seq, &s.seq.gt_path(), &boxes)?);
     }
-    let mut kept = Vec::new();
-    let mut kept_emb = Vec::new();
+    let (mut real, mut other) = (Vec::new(), Vec::new());
+    let mut real_emb = Vec::new();
     for (s, e) in data.drain(..).zip(gt_emb) {
-        if let (Some(e), true) = (e, s.emb.is_some()) {
-            kept.push(s);
-            kept_emb.push(e);
+        match (e, s.emb.is_some()) {
+            (Some(e), true) => {
+                real.push(s);
+                real_emb.push(e);
+            }
+            _ => other.push(s),
         }
     }
-    *data = kept;
-    if data.is_empty() {
+    if real.is_empty() {
         bail!("--appearance-rows: no sequence has frame images");
     }
+    if !other.is_empty() && !a.simulate_appearance {
+        eprintln!(
+            "note: {} sequences without frame images are left out (--simulate-appearance keeps them)",
+            other.len()
+        );
+        other.clear();
+    }
+    let kept_emb = real_emb;
+    *data = real;
     // The PCA sees the training frames' pedestrian boxes only.
     let dim = tnt_reid::DIM;
     let mut rows = Vec::new();
@@ -432,14 +462,22 @@ fn attach_appearance(
             }
         }
     }
-    let all = Embeddings::new(dim, rows).map_err(anyhow::Error::msg)?;
-    let fit = pca(&all, &[], d).map_err(anyhow::Error::msg)?;
-    eprintln!(
-        "appearance: whitened PCA {dim} -> {d} on {} training gt boxes ({:.1}% of the variance)",
-        all.len(),
-        100.0 * fit.explained
-    );
-    let proj = tnt_nn::Projection::new(dim, d, fit.mean, fit.basis)?;
+    let proj = if a.raw_rows {
+        if d != dim {
+            bail!("--raw-appearance-rows reads the {dim}-d embedding itself: --appearance-rows must be {dim}, not {d}");
+        }
+        eprintln!("appearance: the raw {dim}-d embedding rows (no projection)");
+        None
+    } else {
+        let all = Embeddings::new(dim, rows).map_err(anyhow::Error::msg)?;
+        let fit = pca(&all, &[], d).map_err(anyhow::Error::msg)?;
+        eprintln!(
+            "appearance: whitened PCA {dim} -> {d} on {} training gt boxes ({:.1}% of the variance)",
+            all.len(),
+            100.0 * fit.explained
+        );
+        Some(tnt_nn::Projection::new(dim, d, fit.mean, fit.basis)?)
+    };
     let sigmas: Vec<f64> = if a.appearance_noise > 0.0 {
         [0.0, 0.25, 0.5, 1.0]
             .iter()
@@ -449,21 +487,72 @@ fn attach_appearance(
         vec![0.0]
     };
     let mut rng = Rng::new(a.seed ^ 0xa99e_a4a2);
-    for (s, e) in data.iter_mut().zip(kept_emb) {
+    for (s, e) in data.iter_mut().zip(&kept_emb) {
         let det = s.emb.as_ref().context("embeddings present")?;
-        s.det_rows =
-            Some(crate::nn::rows_through(Some(&proj), d, det).map_err(anyhow::Error::msg)?);
         for &sigma in &sigmas {
-            let noisy = if sigma > 0.0 {
-                e.clone().into_noisy(sigma, &mut rng)
-            } else {
-                e.clone()
+            let mut rows_of = |x: &tnt_track::appearance::Embeddings| {
+                let x = if sigma > 0.0 {
+                    x.clone().into_noisy(sigma, &mut rng)
+                } else {
+                    x.clone()
+                };
+                crate::nn::rows_through(proj.as_ref(), d, &x).map_err(anyhow::Error::msg)
             };
-            s.gt_rows
-                .push(crate::nn::rows_through(Some(&proj), d, &noisy).map_err(anyhow::Error::msg)?);
+            let g = rows_of(e)?;
+            let r = rows_of(det)?;
+            s.gt_rows.push(g);
+            s.det_rows.push(r);
         }
     }
+    if !other.is_empty() {
+        simulate_rows(a, data, &mut other, &mut rng)?;
+        data.extend(other);
+    }
     Ok(proj)
+}
+
+/// Gives the sequences `other` (no frame images) simulated rows from the statistics of the real
+/// rows of `real` (their clean gt rows and detection rows, training frames).
+fn simulate_rows(
+    a: &TrainArgs,
+    real: &[SeqData],
+    other: &mut [SeqData],
+    rng: &mut Rng,
+) -> Result<()> {
+    use tnt_track::appsim::{AppearanceStats, RealRows};
+    let mut inputs = Vec::new();
+    for s in real {
+        let (Some(gt_rows), Some(det_rows)) = (s.gt_rows.first(), s.det_rows.first()) else {
+            continue;
+        };
+        inputs.push(RealRows {
+            gt: &s.gt,
+            gt_rows,
+            dets: &s.dets,
+            det_rows,
+            frames: a.frames.resolve(s.len)?,
+        });
+    }
+    let st = AppearanceStats::measure(&inputs).map_err(anyhow::Error::msg)?;
+    let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    eprintln!(
+        "appearance simulated for {} sequences from {} real identities ({} boxes): mean per-row variance \
+         between identities {:.3}, drift {:.3} (rho {:.3}), noise {:.3}, detection crop {:.3}",
+        other.len(),
+        st.identities,
+        st.boxes,
+        avg(&st.between),
+        avg(&st.drift_var),
+        avg(&st.drift_rho),
+        avg(&st.noise_var),
+        avg(&st.crop_var)
+    );
+    for s in other.iter_mut() {
+        let gt_rows = st.simulate_gt(&s.gt, rng);
+        s.det_rows = vec![st.simulate_detections(&s.dets, &s.gt, &gt_rows, rng)];
+        s.gt_rows = vec![gt_rows];
+    }
+    Ok(())
 }
 
 /// Applies `--net-set key=value` overrides (JSON values) to a network configuration.
@@ -508,8 +597,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
     net = override_net(net, &a.net_set)?;
     let mut data = load(&a, &cfg)?;
     let projection = if d > 0 {
-        net = net.with_projection(tnt_reid::DIM);
-        Some(attach_appearance(&a, &mut data, d)?)
+        let p = attach_appearance(&a, &mut data, d)?;
+        if p.is_some() {
+            net = net.with_projection(tnt_reid::DIM);
+        }
+        p
     } else {
         None
     };

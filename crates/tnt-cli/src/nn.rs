@@ -16,10 +16,25 @@ pub const DEFAULT_MODEL: &[u8] = include_bytes!("../../../models/trackletnet-fas
 /// `tnt train ../shared/data/MOT17/train --arch linear --edge-rounds 1 --seed 0 --out models/edge-linear.toml`.
 pub const DEFAULT_LINEAR: &str = include_str!("../../../models/edge-linear.toml");
 
+/// The shipped appearance TrackletNet (`models/trackletnet-fast-app16.safetensors`: 16 whitened
+/// PCA rows of the re-ID embedding), used by `cost = "trackletnet"` when embeddings exist; trained by
+/// `tnt train ../shared/data/MOT17/train ../shared/data/MOT15/train/PETS09-S2L1 --arch fast --appearance-rows 16 --simulate-appearance --edges 0.5 --steps 6000 --decay-steps 3000 --checkpoint-every 6000 --seed 0 --out models/trackletnet-fast-app16.safetensors`.
+pub const DEFAULT_APP_MODEL: &[u8] =
+    include_bytes!("../../../models/trackletnet-fast-app16.safetensors");
+
 /// Loads the shipped default model onto the CPU.
 pub fn default_scorer() -> tnt_nn::Result<Scorer> {
+    scorer_from(DEFAULT_MODEL)
+}
+
+/// Loads the shipped appearance TrackletNet onto the CPU.
+pub fn default_app_scorer() -> tnt_nn::Result<Scorer> {
+    scorer_from(DEFAULT_APP_MODEL)
+}
+
+fn scorer_from(bytes: &[u8]) -> tnt_nn::Result<Scorer> {
     let device = tnt_nn::cpu_device();
-    let model = tnt_nn::TrackletNet::from_bytes(DEFAULT_MODEL, &device)?;
+    let model = tnt_nn::TrackletNet::from_bytes(bytes, &device)?;
     Ok(Scorer::new(model, device))
 }
 
@@ -40,6 +55,8 @@ pub fn to_pair_batch(w: WindowBatch, labels: bool) -> PairBatch {
 pub struct TrackletNetCost {
     /// The loaded network.
     pub scorer: Scorer,
+    /// A network reading appearance rows, used instead of `scorer` when embeddings exist.
+    pub app: Option<Scorer>,
     /// Pairs per scoring chunk.
     pub chunk: usize,
 }
@@ -52,7 +69,11 @@ impl EdgeScorer for TrackletNetCost {
         image: (f64, f64),
         emb: Option<&Embeddings>,
     ) -> Result<Vec<f64>, String> {
-        let cfg = self.scorer.config();
+        let scorer = match (&self.app, emb) {
+            (Some(app), Some(_)) => app,
+            _ => &self.scorer,
+        };
+        let cfg = scorer.config();
         let d = cfg.appearance_rows;
         let rows = if d > 0 {
             let e = emb.ok_or_else(|| {
@@ -61,7 +82,7 @@ impl EdgeScorer for TrackletNetCost {
                      embeddings (it needs frame images and a re-ID model; or use a location-only model)"
                 )
             })?;
-            Some(appearance_rows(self.scorer.model(), e)?)
+            Some(appearance_rows(scorer.model(), e)?)
         } else {
             None
         };
@@ -76,8 +97,7 @@ impl EdgeScorer for TrackletNetCost {
                 let (a, b) = window_order(tracklets, e);
                 w.push(&feats[a], &feats[b], Placement::Inference, None);
             }
-            let scores = self
-                .scorer
+            let scores = scorer
                 .score(&to_pair_batch(w, false))
                 .map_err(|e| e.to_string())?;
             costs.extend(scores.cost.iter().map(|&c| c as f64));
@@ -85,8 +105,11 @@ impl EdgeScorer for TrackletNetCost {
         Ok(costs)
     }
 
-    fn reads_appearance(&self) -> bool {
-        self.scorer.config().appearance_rows > 0
+    fn reads_appearance(&self, with_embeddings: bool) -> bool {
+        match (&self.app, with_embeddings) {
+            (Some(_), true) => true,
+            _ => self.scorer.config().appearance_rows > 0,
+        }
     }
 }
 

@@ -85,8 +85,15 @@ fn tracking_with_appearance_beats_location_only_on_pets09_second_half() {
     };
     let app = run("app", &[]);
     let loc = run("loc", &["--appearance", "off"]);
+    let tnn = run("tnn", &["--set", "cost=\"trackletnet\""]);
     let (h_app, i_app) = eval_hota_idf1(&seq, &app);
     let (h_loc, i_loc) = eval_hota_idf1(&seq, &loc);
+    let (h_tnn, i_tnn) = eval_hota_idf1(&seq, &tnn);
+    // The built-in TrackletNet reading 16 appearance rows: measured 59.68 / 82.39.
+    assert!(
+        h_tnn > 0.56 && i_tnn > 0.78 && h_tnn > h_loc && i_tnn > i_loc,
+        "TrackletNet with appearance rows: HOTA {h_tnn} IDF1 {i_tnn}"
+    );
     // Measured 62.97 / 87.38 with appearance, 53.10 / 68.22 without (ACF detections).
     assert!(
         h_app > 0.60 && i_app > 0.84,
@@ -128,4 +135,86 @@ fn embed_without_images_or_model_says_why() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("/nonexistent/reid.safetensors"), "{err}");
+}
+
+#[test]
+fn train_with_appearance_rows_simulates_sequences_without_images() {
+    // MOT17-05's first 6 frames have images (real embeddings); MOT17-02 has none (simulated).
+    let real = shared().join("MOT17-mini/train/MOT17-05-FRCNN");
+    let sim = shared().join("MOT17/train/MOT17-02-FRCNN");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("app4.safetensors");
+    let o = tnt()
+        .arg("train")
+        .arg(&real)
+        .arg(&sim)
+        .args([
+            "--arch",
+            "fast",
+            "--appearance-rows",
+            "4",
+            "--simulate-appearance",
+            "--appearance-noise",
+            "0.1",
+            "--edges",
+            "0.5",
+            "--edge-rounds",
+            "2",
+            "--frames",
+            "all",
+            "--val-frames",
+            "all",
+            "--val-pairs",
+            "64",
+            "--steps",
+            "4",
+            "--checkpoint-every",
+            "4",
+            "--reid-model",
+        ])
+        .arg(checkpoint())
+        .arg("--cache-dir")
+        .arg(dir.path().join("cache"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("whitened PCA 512 -> 4"), "{err}");
+    assert!(
+        err.contains("appearance simulated for 1 sequences"),
+        "{err}"
+    );
+    let (cfg, net) = tnt_nn::load(&out).unwrap();
+    assert_eq!((cfg.appearance_rows, cfg.appearance_input), (4, 512));
+    let p = net.projection().expect("the PCA travels in the model file");
+    assert!(p.basis.iter().any(|&v| v != 0.0) && p.mean.iter().any(|&v| v != 0.0));
+    // Tracking a sequence without images with it is a clear error, not a silent fallback.
+    let o = tnt()
+        .arg("track")
+        .arg(&sim)
+        .arg("--model")
+        .arg(&out)
+        .arg("--out")
+        .arg(dir.path().join("trk"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("reads 4 appearance rows"), "{err}");
+    // A network override that does not exist names the fields.
+    let o = tnt()
+        .arg("train")
+        .arg(&sim)
+        .args(["--net-set", "chanels=[1,2,3]", "--steps", "1", "--out"])
+        .arg(dir.path().join("x.safetensors"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no field `chanels`") && err.contains("channels"),
+        "{err}"
+    );
 }

@@ -24,6 +24,18 @@ pub enum CostKind {
     Linear,
 }
 
+/// When the appearance edge model (embedding cosines) is stacked on the edge costs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AppStack {
+    /// When there are embeddings and the edge cost does not read appearance itself.
+    Auto,
+    /// Whenever there are embeddings (also on a TrackletNet that reads appearance rows).
+    On,
+    /// Never.
+    Off,
+}
+
 /// How detection scores are brought to a common 0..1 scale before tracking.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -76,6 +88,8 @@ pub struct TrackerConfig {
     pub linear_pred_frames: usize,
     /// Minimum appearance cosine similarity for a frame-to-frame match (used when embeddings exist).
     pub appearance_gate: f64,
+    /// When the appearance edge model is stacked on the edge costs (auto, on, off).
+    pub app_stack: AppStack,
     /// Gaussian noise (standard deviation per embedding value, seed 0) added to the embeddings
     /// before tracking, for the paper's robustness experiment; 0 = off.
     pub appearance_noise: f64,
@@ -152,6 +166,7 @@ impl Default for TrackerConfig {
             camera_stabilise: true,
             linear_pred_frames: 5,
             appearance_gate: 0.0,
+            app_stack: AppStack::Auto,
             appearance_noise: 0.0,
             min_len: 5,
             min_len_score: 1.0,

@@ -20,8 +20,10 @@ pub trait EdgeScorer: Sync {
         emb: Option<&Embeddings>,
     ) -> Result<Vec<f64>, String>;
 
-    /// Whether the costs already read appearance (then no appearance model is stacked on them).
-    fn reads_appearance(&self) -> bool {
+    /// Whether the costs read appearance themselves when embeddings exist (`with_embeddings`);
+    /// then no appearance model is stacked on them by default.
+    fn reads_appearance(&self, with_embeddings: bool) -> bool {
+        let _ = with_embeddings;
         false
     }
 }

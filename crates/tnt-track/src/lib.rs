@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod appearance;
+pub mod appsim;
 pub mod camera;
 pub mod cluster;
 pub mod config;

@@ -10,7 +10,7 @@ use crate::appearance::{
 };
 use crate::camera::{camera_moves, stabilised_path, CameraModel, MotionMode};
 use crate::cluster::{cluster, ClusterStats};
-use crate::config::TrackerConfig;
+use crate::config::{AppStack, TrackerConfig};
 use crate::cost::EdgeScorer;
 use crate::detections::prepare;
 use crate::egomotion::{CameraPath, Compensated, EgoOptions};
@@ -229,7 +229,12 @@ pub fn track(
         seq.image.unwrap_or((1920.0, 1080.0)),
         emb.as_ref(),
     )?;
-    if let (Some(e), Some(m), false) = (&emb, app_model, scorer.reads_appearance()) {
+    let stack = match cfg.app_stack {
+        AppStack::Auto => !scorer.reads_appearance(emb.is_some()),
+        AppStack::On => true,
+        AppStack::Off => false,
+    };
+    if let (Some(e), Some(m), true) = (&emb, app_model, stack) {
         stack_appearance(work, &graph, e, m, &mut costs);
     }
     if cfg.edge_offset != 0.0 {
