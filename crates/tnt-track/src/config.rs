@@ -16,7 +16,7 @@ pub enum Matcher {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CostKind {
-    /// TrackletNet connectivity, log((1-p)/p).
+    /// TrackletNet connectivity, log((1-p)/p) (the built-in appearance model when embeddings exist).
     Trackletnet,
     /// A hand-made motion cost (extrapolation error, size change, gap length).
     Motion,
