@@ -14,6 +14,8 @@ pub struct FeatureOptions {
     pub max_width: usize,
     /// Keypoints kept per frame.
     pub keypoints: usize,
+    /// ORB pyramid levels (scale factor 1.2 each); consecutive frames barely change scale.
+    pub scales: usize,
     /// Lowe's ratio: best / second-best Hamming distance must be below this.
     pub ratio: f32,
     /// Largest Hamming distance (of 256 bits) accepted.
@@ -26,7 +28,8 @@ impl Default for FeatureOptions {
     fn default() -> Self {
         FeatureOptions {
             max_width: 960,
-            keypoints: 1000,
+            keypoints: 700,
+            scales: 4,
             ratio: 0.8,
             max_distance: 64,
             box_margin: 0.1,
@@ -61,6 +64,7 @@ pub fn extract(gray: &Gray, boxes: &[BBox], opts: &FeatureOptions) -> Result<Fea
         .map_err(|e| GeomError::Features(e.to_string()))?;
     let orb = kornia_imgproc::features::OrbDetector {
         n_keypoints: opts.keypoints,
+        n_scales: opts.scales.max(1),
         ..Default::default()
     };
     let f = orb
