@@ -229,20 +229,6 @@ pub fn pca(emb: &Embeddings, idx: &[usize], d: usize) -> Result<Pca, String> {
     })
 }
 
-impl Pca {
-    /// Writes the `d` projected rows of embedding `e`.
-    pub fn project(&self, e: &[f32], out: &mut [f32]) {
-        for (o, b) in out.iter_mut().zip(self.basis.chunks_exact(self.dim)) {
-            *o = e
-                .iter()
-                .zip(&self.mean)
-                .zip(b)
-                .map(|((x, m), w)| (x - m) * w)
-                .sum();
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -294,7 +280,9 @@ mod tests {
             let mut s2 = 0.0f64;
             let mut out = [0.0f32; 2];
             for i in 0..e.len() {
-                p.project(e.row(i), &mut out);
+                for (o, b) in out.iter_mut().zip(p.basis.chunks_exact(3)) {
+                    *o = (0..3).map(|c| (e.row(i)[c] - p.mean[c]) * b[c]).sum();
+                }
                 s2 += (out[k] as f64).powi(2);
             }
             let var = s2 / (e.len() - 1) as f64;
