@@ -587,6 +587,9 @@ fn override_net(net: TrackletNetConfig, sets: &[String]) -> Result<TrackletNetCo
 pub fn run(a: TrainArgs) -> Result<()> {
     let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
     let d = a.appearance_rows;
+    if d == 0 && (a.simulate_appearance || a.raw_rows || a.appearance_noise > 0.0) {
+        bail!("--simulate-appearance, --raw-appearance-rows and --appearance-noise need --appearance-rows D");
+    }
     let mut net = match a.arch.as_str() {
         "fast" => TrackletNetConfig::fast(d),
         "paper" => TrackletNetConfig::paper(d),
