@@ -445,23 +445,8 @@ fn attach_appearance(
         );
         other.clear();
     }
-    let kept_emb = real_emb;
     *data = real;
-    // The PCA sees the training frames' pedestrian boxes only.
     let dim = tnt_reid::DIM;
-    let mut rows = Vec::new();
-    for (s, e) in data.iter().zip(&kept_emb) {
-        let (first, last) = a.frames.resolve(s.len)?;
-        for (i, r) in s.gt.iter().enumerate() {
-            if r.frame >= first
-                && r.frame <= last
-                && r.consider
-                && r.class == tnt_mot::records::PEDESTRIAN
-            {
-                rows.extend_from_slice(e.row(i));
-            }
-        }
-    }
     let proj = if a.raw_rows {
         if d != dim {
             bail!("--raw-appearance-rows reads the {dim}-d embedding itself: --appearance-rows must be {dim}, not {d}");
@@ -469,6 +454,16 @@ fn attach_appearance(
         eprintln!("appearance: the raw {dim}-d embedding rows (no projection)");
         None
     } else {
+        // The PCA sees the training frames' target boxes only.
+        let mut rows = Vec::new();
+        for (s, e) in data.iter().zip(&real_emb) {
+            let (first, last) = a.frames.resolve(s.len)?;
+            for (i, r) in s.gt.iter().enumerate() {
+                if (first..=last).contains(&r.frame) && r.is_target() {
+                    rows.extend_from_slice(e.row(i));
+                }
+            }
+        }
         let all = Embeddings::new(dim, rows).map_err(anyhow::Error::msg)?;
         let fit = pca(&all, &[], d).map_err(anyhow::Error::msg)?;
         eprintln!(
@@ -487,16 +482,18 @@ fn attach_appearance(
         vec![0.0]
     };
     let mut rng = Rng::new(a.seed ^ 0xa99e_a4a2);
-    for (s, e) in data.iter_mut().zip(&kept_emb) {
+    for (s, e) in data.iter_mut().zip(&real_emb) {
         let det = s.emb.as_ref().context("embeddings present")?;
         for &sigma in &sigmas {
-            let mut rows_of = |x: &tnt_track::appearance::Embeddings| {
+            let mut rows_of = |x: &Embeddings| {
+                let noisy;
                 let x = if sigma > 0.0 {
-                    x.clone().into_noisy(sigma, &mut rng)
+                    noisy = x.clone().into_noisy(sigma, &mut rng);
+                    &noisy
                 } else {
-                    x.clone()
+                    x
                 };
-                crate::nn::rows_through(proj.as_ref(), d, &x).map_err(anyhow::Error::msg)
+                crate::nn::rows_through(proj.as_ref(), d, x).map_err(anyhow::Error::msg)
             };
             let g = rows_of(e)?;
             let r = rows_of(det)?;

@@ -69,10 +69,7 @@ impl EdgeScorer for TrackletNetCost {
         image: (f64, f64),
         emb: Option<&Embeddings>,
     ) -> Result<Vec<f64>, String> {
-        let scorer = match (&self.app, emb) {
-            (Some(app), Some(_)) => app,
-            _ => &self.scorer,
-        };
+        let scorer = self.pick(emb.is_some());
         let cfg = scorer.config();
         let d = cfg.appearance_rows;
         let rows = if d > 0 {
@@ -82,7 +79,7 @@ impl EdgeScorer for TrackletNetCost {
                      embeddings (it needs frame images and a re-ID model; or use a location-only model)"
                 )
             })?;
-            Some(appearance_rows(scorer.model(), e)?)
+            Some(rows_through(scorer.model().projection(), d, e)?)
         } else {
             None
         };
@@ -106,19 +103,18 @@ impl EdgeScorer for TrackletNetCost {
     }
 
     fn reads_appearance(&self, with_embeddings: bool) -> bool {
-        match (&self.app, with_embeddings) {
-            (Some(_), true) => true,
-            _ => self.scorer.config().appearance_rows > 0,
-        }
+        self.pick(with_embeddings).config().appearance_rows > 0
     }
 }
 
-/// Every embedding's appearance rows as `model` reads them (see [`rows_through`]).
-pub fn appearance_rows(
-    model: &tnt_nn::TrackletNet,
-    e: &Embeddings,
-) -> Result<AppearanceRows, String> {
-    rows_through(model.projection(), model.config().appearance_rows, e)
+impl TrackletNetCost {
+    /// The network that scores a sequence: the appearance one when there are embeddings.
+    fn pick(&self, with_embeddings: bool) -> &Scorer {
+        match (&self.app, with_embeddings) {
+            (Some(app), true) => app,
+            _ => &self.scorer,
+        }
+    }
 }
 
 /// `d` appearance rows per embedding: through the projection `p`, or the embedding itself when

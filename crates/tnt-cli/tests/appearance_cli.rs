@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{json_output, shared, tnt};
+use common::{failure_stderr, json_output, shared, tnt};
 
 fn checkpoint() -> PathBuf {
     let p = shared().join("../models/deepsort-reid-market1501.t7");
@@ -46,15 +46,13 @@ fn models_import_writes_a_loadable_model_and_names_a_bad_tensor() {
     assert!(tnt_reid::ReidWeights::load(&out).is_ok());
     let bad =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tnt-reid/tests/data/wrong-shape.pt");
-    let o = tnt()
-        .args(["models", "import"])
-        .arg(&bad)
-        .arg("-o")
-        .arg(dir.path().join("x.safetensors"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = failure_stderr(
+        tnt()
+            .args(["models", "import"])
+            .arg(&bad)
+            .arg("-o")
+            .arg(dir.path().join("x.safetensors")),
+    );
     assert!(
         err.contains("conv.0.weight") && err.contains("wrong-shape.pt"),
         "{err}"
@@ -115,25 +113,21 @@ fn tracking_with_appearance_beats_location_only_on_pets09_second_half() {
 #[test]
 fn embed_without_images_or_model_says_why() {
     // MOT17 here has no images: nothing to embed, a clear error.
-    let o = tnt()
-        .arg("embed")
-        .arg(shared().join("MOT17/train/MOT17-02-FRCNN"))
-        .arg("--reid-model")
-        .arg(checkpoint())
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = failure_stderr(
+        tnt()
+            .arg("embed")
+            .arg(shared().join("MOT17/train/MOT17-02-FRCNN"))
+            .arg("--reid-model")
+            .arg(checkpoint()),
+    );
     assert!(err.contains("no frame images"), "{err}");
     // A missing model file is named.
-    let o = tnt()
-        .arg("embed")
-        .arg(shared().join("MOT15/train/PETS09-S2L1"))
-        .args(["--reid-model", "/nonexistent/reid.safetensors"])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = failure_stderr(
+        tnt()
+            .arg("embed")
+            .arg(shared().join("MOT15/train/PETS09-S2L1"))
+            .args(["--reid-model", "/nonexistent/reid.safetensors"]),
+    );
     assert!(err.contains("/nonexistent/reid.safetensors"), "{err}");
 }
 
@@ -191,28 +185,24 @@ fn train_with_appearance_rows_simulates_sequences_without_images() {
     let p = net.projection().expect("the PCA travels in the model file");
     assert!(p.basis.iter().any(|&v| v != 0.0) && p.mean.iter().any(|&v| v != 0.0));
     // Tracking a sequence without images with it is a clear error, not a silent fallback.
-    let o = tnt()
-        .arg("track")
-        .arg(&sim)
-        .arg("--model")
-        .arg(&out)
-        .arg("--out")
-        .arg(dir.path().join("trk"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = failure_stderr(
+        tnt()
+            .arg("track")
+            .arg(&sim)
+            .arg("--model")
+            .arg(&out)
+            .arg("--out")
+            .arg(dir.path().join("trk")),
+    );
     assert!(err.contains("reads 4 appearance rows"), "{err}");
     // A network override that does not exist names the fields.
-    let o = tnt()
-        .arg("train")
-        .arg(&sim)
-        .args(["--net-set", "chanels=[1,2,3]", "--steps", "1", "--out"])
-        .arg(dir.path().join("x.safetensors"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = failure_stderr(
+        tnt()
+            .arg("train")
+            .arg(&sim)
+            .args(["--net-set", "chanels=[1,2,3]", "--steps", "1", "--out"])
+            .arg(dir.path().join("x.safetensors")),
+    );
     assert!(
         err.contains("no field `chanels`") && err.contains("channels"),
         "{err}"

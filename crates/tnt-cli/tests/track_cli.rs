@@ -4,7 +4,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{json_output, shared, tnt};
+use common::{failure_stderr, json_output, shared, tnt};
 use serde_json::Value;
 
 fn eval_json(gt: &Path, trk: &Path, frames: &str) -> Value {
@@ -240,17 +240,15 @@ fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
     // A model whose feature list does not match is refused, naming the file.
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, text.replace("\"gap\"", "\"gap_frames\"")).unwrap();
-    let o = tnt()
-        .arg("track")
-        .arg(&root)
-        .arg("--model")
-        .arg(&bad)
-        .arg("--out")
-        .arg(dir.path().join("x"))
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = failure_stderr(
+        tnt()
+            .arg("track")
+            .arg(&root)
+            .arg("--model")
+            .arg(&bad)
+            .arg("--out")
+            .arg(dir.path().join("x")),
+    );
     assert!(
         err.contains("bad.toml") && err.contains("features"),
         "{err}"

@@ -79,6 +79,14 @@ pub struct GtRecord {
     pub visibility: f64,
 }
 
+impl GtRecord {
+    /// Whether this box is a target that training and link scoring use: a pedestrian marked
+    /// consider=1.
+    pub fn is_target(&self) -> bool {
+        self.consider && self.class == PEDESTRIAN
+    }
+}
+
 /// One tracker output box (`frame,id,x,y,w,h,conf,...`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackRecord {

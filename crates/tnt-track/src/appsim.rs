@@ -6,7 +6,6 @@
 
 use std::collections::BTreeMap;
 
-use tnt_mot::records::PEDESTRIAN;
 use tnt_mot::{Detection, GtRecord};
 
 use crate::rng::Rng;
@@ -58,7 +57,7 @@ pub struct AppearanceStats {
 fn tracks_of(gt: &[GtRecord], (first, last): (u32, u32)) -> BTreeMap<i64, Vec<usize>> {
     let mut by_id: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
     for (i, r) in gt.iter().enumerate() {
-        if r.frame >= first && r.frame <= last && r.consider && r.class == PEDESTRIAN {
+        if (first..=last).contains(&r.frame) && r.is_target() {
             by_id.entry(r.id).or_default().push(i);
         }
     }

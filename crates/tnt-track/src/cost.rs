@@ -22,8 +22,7 @@ pub trait EdgeScorer: Sync {
 
     /// Whether the costs read appearance themselves when embeddings exist (`with_embeddings`);
     /// then no appearance model is stacked on them by default.
-    fn reads_appearance(&self, with_embeddings: bool) -> bool {
-        let _ = with_embeddings;
+    fn reads_appearance(&self, _with_embeddings: bool) -> bool {
         false
     }
 }

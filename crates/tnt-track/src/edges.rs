@@ -2,7 +2,6 @@
 //! every neighbour edge labelled by ground truth. These are the pairs TrackletNet scores at tracking
 //! time (real detection noise, real breaks, false-positive tracklets), unlike gt-cut pairs.
 
-use tnt_mot::records::PEDESTRIAN;
 use tnt_mot::{BBox, Detection, GtRecord};
 
 use crate::appearance::{track_appearance, Embeddings, TrackAppearance};
@@ -71,7 +70,7 @@ pub fn identities(tracklets: &[Tracklet], gt: &[GtRecord]) -> Vec<Identity> {
         }
         for (ti, gi) in associate(&scores, tb.len(), g.len(), 0.5, Matcher::Hungarian) {
             let r = g[gi];
-            hits[tb[ti].0].push((r.id, r.consider && r.class == PEDESTRIAN));
+            hits[tb[ti].0].push((r.id, r.is_target()));
         }
     }
     tracklets
@@ -284,7 +283,7 @@ mod tests {
                 id,
                 bbox: BBox::new(x + 2.0 * f as f64, 100.0, 40.0, 100.0),
                 consider: true,
-                class: PEDESTRIAN,
+                class: tnt_mot::records::PEDESTRIAN,
                 visibility: 1.0,
             })
             .collect()

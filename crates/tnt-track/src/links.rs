@@ -9,7 +9,6 @@
 use std::collections::{HashMap, HashSet};
 
 use tnt_geom::PairMotion;
-use tnt_mot::records::PEDESTRIAN;
 use tnt_mot::{Detection, GtRecord};
 
 use crate::config::{Matcher, TrackerConfig};
@@ -89,7 +88,7 @@ pub fn link_errors(
         }
         for (di, gi) in associate(&scores, cur.len(), g.len(), 0.5, Matcher::Hungarian) {
             let r = g[gi];
-            if r.consider && r.class == PEDESTRIAN {
+            if r.is_target() {
                 object.insert(cur[di].source, r.id);
                 per_frame[f as usize].push((cur[di].source, r.id));
             }

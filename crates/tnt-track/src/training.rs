@@ -2,7 +2,6 @@
 //! with box jitter, visibility-based drops and random breaks; positives from one object, negatives from
 //! two co-existing objects, chosen with the gap-weighted rule; balanced classes.
 
-use tnt_mot::records::PEDESTRIAN;
 use tnt_mot::{BBox, GtRecord};
 
 use crate::rng::Rng;
@@ -54,10 +53,7 @@ pub fn train_seq(
     image: (f64, f64),
 ) -> TrainSeq {
     let kept: Vec<usize> = (0..gt.len())
-        .filter(|&i| {
-            let r = &gt[i];
-            r.frame >= first && r.frame <= last && r.consider && r.class == PEDESTRIAN
-        })
+        .filter(|&i| (first..=last).contains(&gt[i].frame) && gt[i].is_target())
         .collect();
     let keep: Vec<&GtRecord> = kept.iter().map(|&i| &gt[i]).collect();
     // Recomputed visibility, per frame.
@@ -357,6 +353,7 @@ impl PairSampler {
                 }
             };
             let variants = self.seqs[s].appearance.len();
+            // One variant draws nothing, so clean-only training keeps its random stream.
             let rows = match variants {
                 0 => None,
                 1 => self.seqs[s].appearance.first(),

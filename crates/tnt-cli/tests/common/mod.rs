@@ -44,6 +44,13 @@ pub fn json_output(cmd: &mut Command) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// Runs a `tnt` command that must fail; returns its stderr.
+pub fn failure_stderr(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(!out.status.success(), "expected a failure");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 /// Writes `text` as `<dir>/<name>/<seq>.txt`, a one-sequence tracker folder; returns the folder.
 pub fn tracker_dir(
     dir: &std::path::Path,
