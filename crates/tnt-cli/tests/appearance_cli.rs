@@ -207,4 +207,13 @@ fn train_with_appearance_rows_simulates_sequences_without_images() {
         err.contains("no field `chanels`") && err.contains("channels"),
         "{err}"
     );
+    // Appearance options without appearance rows are an error, not silently ignored.
+    let err = failure_stderr(
+        tnt()
+            .arg("train")
+            .arg(&sim)
+            .args(["--simulate-appearance", "--steps", "1", "--out"])
+            .arg(dir.path().join("y.safetensors")),
+    );
+    assert!(err.contains("need --appearance-rows"), "{err}");
 }
