@@ -151,7 +151,7 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
                 .info
                 .image_size()
                 .map(|(w, h)| (w as f64, h as f64))
-                .unwrap_or((1920.0, 1080.0));
+                .unwrap_or(tnt_track::pipeline::ASSUMED_IMAGE);
             Ok(SeqData {
                 seq,
                 len,

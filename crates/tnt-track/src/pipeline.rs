@@ -21,6 +21,9 @@ use crate::tracklet::{generate, AppearanceSim, Tracklet};
 use tnt_geom::predict::EpipolarOptions;
 use tnt_geom::PairMotion;
 
+/// The frame size assumed when `seqinfo.ini` gives none (for normalising features and the camera path).
+pub const ASSUMED_IMAGE: (f64, f64) = (1920.0, 1080.0);
+
 /// Sizes and stage timings of one run.
 #[derive(Debug, Clone, Default)]
 pub struct RunStats {
@@ -145,7 +148,7 @@ pub fn tracklet_stage(
         };
         let tracklets = generate(&dets, &off, len, &model, appearance, cfg);
         let path = if cfg.camera_stabilise && camera_moves(steps) {
-            stabilised_path(steps, len, image.unwrap_or((1920.0, 1080.0)))
+            stabilised_path(steps, len, image.unwrap_or(ASSUMED_IMAGE))
         } else {
             CameraPath::identity(len)
         };
@@ -226,7 +229,7 @@ pub fn track(
     let mut costs = scorer.costs(
         work,
         &graph,
-        seq.image.unwrap_or((1920.0, 1080.0)),
+        seq.image.unwrap_or(ASSUMED_IMAGE),
         emb.as_ref(),
     )?;
     let stack = match cfg.app_stack {
