@@ -59,8 +59,9 @@ pub struct TrackArgs {
     #[arg(long)]
     pub print_config: bool,
     /// Camera-motion compensation: auto (from the frames when they exist: none for a static
-    /// camera, homography transfer when F is degenerate, the epipolar predictor otherwise),
-    /// epipolar, homography, or velocity (none). Overrides the `motion` setting.
+    /// camera, homography transfer when F is degenerate, the epipolar predictor otherwise;
+    /// without frames, camera motion estimated from the tracklets when `ego_motion` is on),
+    /// epipolar, homography, or velocity (no compensation at all). Overrides the `motion` setting.
     #[arg(long, value_parser = parse_motion)]
     pub motion: Option<MotionMode>,
     #[command(flatten)]

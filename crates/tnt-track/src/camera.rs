@@ -17,13 +17,15 @@ use crate::motion::{ConstantVelocity, MotionModel};
 #[serde(rename_all = "lowercase")]
 pub enum MotionMode {
     /// Per frame pair, what the estimate found: nothing for a static camera, the homography when F is
-    /// degenerate, the epipolar predictor otherwise; velocity only when there are no images.
+    /// degenerate, the epipolar predictor otherwise; without images, camera motion estimated from
+    /// the tracklets (`ego_motion`).
     Auto,
     /// The epipolar predictor wherever an F was estimated (even where a homography explains the pair).
     Epipolar,
     /// Homography transfer only.
     Homography,
-    /// No image-based compensation (constant velocity; `ego_motion` may still stabilise from tracklets).
+    /// No compensation at all: constant velocity in image coordinates (neither images nor
+    /// `ego_motion` from tracklets are used).
     Velocity,
 }
 

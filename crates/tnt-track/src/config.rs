@@ -141,7 +141,9 @@ pub struct TrackerConfig {
     /// Hand-made motion cost: weight of gap / max_gap.
     pub motion_gap_weight: f64,
     /// Estimate camera motion from the tracklets themselves and link, score and interpolate in the
-    /// stabilised frame (a no-op when the camera is found static).
+    /// stabilised frame (a no-op when the camera is found static). Used only without image-based
+    /// compensation and never with `motion = "velocity"`. On by default: on the MOT17 first halves
+    /// (linear cost) HOTA 58.13 / IDF1 66.55 with it, 57.55 / 65.52 without.
     pub ego_motion: bool,
     /// Camera-motion estimate: tracklets that must span a frame step for it to get its own estimate.
     pub ego_min_votes: usize,
@@ -151,6 +153,9 @@ pub struct TrackerConfig {
     pub ego_scale: bool,
     /// Camera-motion estimate: median-filter half window over frame steps.
     pub ego_smooth: usize,
+    /// Camera-motion estimate: the least fraction of the tracklets' motion (summed step lengths) the
+    /// camera path must explain, else the camera is taken as static.
+    pub ego_min_explained: f64,
 }
 
 impl Default for TrackerConfig {
@@ -191,11 +196,12 @@ impl Default for TrackerConfig {
             motion_err_weight: 6.0,
             motion_size_weight: 4.0,
             motion_gap_weight: 2.0,
-            ego_motion: false,
+            ego_motion: true,
             ego_min_votes: 3,
             ego_deadband: 0.5,
             ego_scale: false,
             ego_smooth: 5,
+            ego_min_explained: 0.05,
         }
     }
 }

@@ -20,6 +20,8 @@ pub struct EgoOptions {
     pub scale: bool,
     /// Median-filter half window over steps (0 = off).
     pub smooth: usize,
+    /// The least fraction of the tracklets' frame-to-frame motion the path must explain.
+    pub min_explained: f64,
 }
 
 impl EgoOptions {
@@ -30,6 +32,7 @@ impl EgoOptions {
             deadband: cfg.ego_deadband,
             scale: cfg.ego_scale,
             smooth: cfg.ego_smooth,
+            min_explained: cfg.ego_min_explained,
         }
     }
 }
@@ -76,8 +79,10 @@ impl CameraPath {
     /// Estimates the path from tracklets covering frames `1..=len`. A step needs at least
     /// `opts.min_votes` tracklets spanning it; steps with fewer keep the previous step's motion
     /// (decayed); steps are median-filtered over `±opts.smooth` frames. When the median step moves
-    /// the tracklets' centre of mass less than `opts.deadband` pixels, the camera is taken as static
-    /// and the identity is returned.
+    /// the tracklets' centre of mass less than `opts.deadband` pixels, or when the path explains less
+    /// than `opts.min_explained` of the tracklets' summed step lengths (people walking their own
+    /// ways, not a camera moving them all alike), the camera is taken as static and the identity is
+    /// returned.
     pub fn estimate(tracklets: &[Tracklet], len: u32, opts: &EgoOptions) -> CameraPath {
         let (min_votes, deadband) = (opts.min_votes, opts.deadband);
         let n = len as usize + 2;
@@ -155,6 +160,20 @@ impl CameraPath {
             || (median(&mut mags) < deadband
                 && (!opts.scale || median(&mut scales) < deadband / 1000.0))
         {
+            return CameraPath::identity(len);
+        }
+        // Coherence test: a moving camera shifts every tracklet alike, so the steps explain much of
+        // the tracklets' motion; people walking their own ways leave most of it unexplained.
+        let (mut raw, mut left) = (0.0f64, 0.0f64);
+        for f in 2..n {
+            let (s, tx, ty) = steps[f];
+            for x in &votes[f] {
+                raw += (x[3] - x[1]).hypot(x[4] - x[2]);
+                left += (x[3] - s * x[1] - tx).hypot(x[4] - s * x[2] - ty);
+            }
+        }
+        let explained = if raw > 0.0 { 1.0 - left / raw } else { 0.0 };
+        if explained < opts.min_explained {
             return CameraPath::identity(len);
         }
         // Chain: stable = A_f(image_f), A_1 = identity, A_f(x) = A_{f-1}((x - t_f) / s_f).
@@ -261,6 +280,7 @@ mod tests {
             deadband: 0.5,
             scale: true,
             smooth: 0,
+            min_explained: 0.5,
         };
         let path = CameraPath::estimate(&ts, 50, &opts);
         assert!(!path.is_identity());
@@ -286,5 +306,33 @@ mod tests {
             ..opts
         };
         assert!(!CameraPath::estimate(&ts, 50, &smooth).is_identity());
+    }
+
+    #[test]
+    fn walkers_crossing_a_static_camera_are_not_taken_for_a_pan() {
+        // Nine walk their own ways: the median step (1 px per frame) is over the deadband, but it
+        // explains 3% of the motion.
+        let vx = [-5.0, -4.0, -3.0, -2.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let ts: Vec<Tracklet> = (0..9)
+            .map(|i| tracklet(1, 50, 200.0 * i as f64 + 300.0, vx[i], 0.0))
+            .collect();
+        let opts = EgoOptions {
+            min_votes: 3,
+            deadband: 0.5,
+            scale: false,
+            smooth: 0,
+            min_explained: 0.05,
+        };
+        assert!(CameraPath::estimate(&ts, 50, &opts).is_identity());
+        let lax = EgoOptions {
+            min_explained: 0.0,
+            ..opts
+        };
+        assert!(!CameraPath::estimate(&ts, 50, &lax).is_identity());
+        // The same walkers under a 6 px pan: the path explains most of their motion.
+        let panned: Vec<Tracklet> = (0..9)
+            .map(|i| tracklet(1, 50, 200.0 * i as f64 + 300.0, vx[i], 6.0))
+            .collect();
+        assert!(!CameraPath::estimate(&panned, 50, &opts).is_identity());
     }
 }

@@ -124,7 +124,8 @@ pub struct TrackletStage {
 /// The tracklet stage on renumbered detections of frames `1..=len`: filtering, frame-to-frame
 /// linking and camera motion. With image-based `camera` steps (`camera[k]`: local frame `k + 1` to
 /// `k + 2`) and `cfg.motion` other than `velocity`, prediction is compensated by them and the
-/// stabilised frame comes from their homographies; otherwise, with `cfg.ego_motion`, camera motion
+/// stabilised frame comes from their homographies; otherwise, with `cfg.ego_motion` and `cfg.motion`
+/// other than `velocity`, camera motion
 /// is estimated from a first pass of tracklets, followed by a second pass that predicts in the
 /// stabilised frame (and a re-estimate from its better tracklets).
 pub fn tracklet_stage(
@@ -160,7 +161,7 @@ pub fn tracklet_stage(
     }
     let mut tracklets = generate(&dets, &off, len, motion, appearance, cfg);
     let mut path = CameraPath::identity(len);
-    if cfg.ego_motion {
+    if cfg.ego_motion && cfg.motion != MotionMode::Velocity {
         let ego = EgoOptions::from_config(cfg);
         let first = CameraPath::estimate(&tracklets, len, &ego);
         if !first.is_identity() {
