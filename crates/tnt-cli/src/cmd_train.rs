@@ -132,6 +132,8 @@ struct SeqData {
     det_rows: Vec<AppearanceRows>,
     /// TrackletNet appearance rows per gt record (`--appearance-rows` only), clean and noisy copies.
     gt_rows: Vec<AppearanceRows>,
+    /// Image-based camera motion of every frame pair (sequences with images), as `tnt track` uses it.
+    camera: Option<Vec<tnt_geom::PairMotion>>,
 }
 
 /// Reads every sequence's ground truth and detections (`--det`, scores normalised as `cfg` says).
@@ -152,6 +154,13 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
                 .image_size()
                 .map(|(w, h)| (w as f64, h as f64))
                 .unwrap_or(tnt_track::pipeline::ASSUMED_IMAGE);
+            let camera = crate::camera::sequence_motion(
+                &seq,
+                &dets,
+                cfg.motion,
+                crate::camera::cache_dir(false).as_deref(),
+            )?
+            .map(|c| c.0);
             Ok(SeqData {
                 seq,
                 len,
@@ -161,6 +170,7 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
                 emb: None,
                 det_rows: Vec::new(),
                 gt_rows: Vec::new(),
+                camera,
             })
         })
         .collect()
@@ -191,6 +201,7 @@ fn edge_pool(
                         &s.dets,
                         s.emb.as_ref(),
                         s.det_rows.get(r % s.det_rows.len().max(1)),
+                        s.camera.as_deref(),
                         &s.gt,
                         range,
                         s.image,

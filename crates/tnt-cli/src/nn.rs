@@ -13,12 +13,12 @@ use tnt_track::window::{track_rows, AppearanceRows, Placement, TrackFeatures, Wi
 pub const DEFAULT_MODEL: &[u8] = include_bytes!("../../../models/trackletnet-fast.safetensors");
 
 /// The shipped linear edge model (`models/edge-linear.toml`), fitted by
-/// `tnt train ../shared/data/MOT17/train --arch linear --edge-rounds 1 --seed 0 --out models/edge-linear.toml`.
+/// `tnt train ../shared/data/MOT17/train --arch linear --edge-rounds 1 --seed 0 --set ego_motion=false --out models/edge-linear.toml`.
 pub const DEFAULT_LINEAR: &str = include_str!("../../../models/edge-linear.toml");
 
 /// The shipped appearance TrackletNet (`models/trackletnet-fast-app16.safetensors`: 16 whitened
 /// PCA rows of the re-ID embedding), used by `cost = "trackletnet"` when embeddings exist; trained by
-/// `tnt train ../shared/data/MOT17/train ../shared/data/MOT15/train/PETS09-S2L1 --arch fast --appearance-rows 16 --simulate-appearance --edges 0.5 --steps 6000 --decay-steps 3000 --checkpoint-every 6000 --seed 0 --out models/trackletnet-fast-app16.safetensors`.
+/// `tnt train ../shared/data/MOT17/train ../shared/data/MOT15/train/PETS09-S2L1 --arch fast --appearance-rows 16 --simulate-appearance --edges 0.5 --set ego_motion=false --steps 6000 --decay-steps 3000 --checkpoint-every 6000 --seed 0 --out models/trackletnet-fast-app16.safetensors`.
 pub const DEFAULT_APP_MODEL: &[u8] =
     include_bytes!("../../../models/trackletnet-fast-app16.safetensors");
 

@@ -96,6 +96,19 @@ impl PairMotion {
             f_inliers: 0,
         }
     }
+
+    /// A known image translation by (`dx`, `dy`) pixels, as a homography estimate (synthetic
+    /// cameras and tests).
+    pub fn translation(dx: f64, dy: f64) -> PairMotion {
+        PairMotion {
+            kind: MotionKind::Homography,
+            h: Mat3::new(1.0, 0.0, dx, 0.0, 1.0, dy, 0.0, 0.0, 1.0),
+            f: None,
+            matches: 100,
+            h_inliers: 100,
+            f_inliers: 0,
+        }
+    }
 }
 
 /// Settings of [`estimate_pair`]. Pixel thresholds are in full-resolution pixels.

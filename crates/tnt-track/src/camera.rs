@@ -137,14 +137,7 @@ mod tests {
     use super::*;
 
     fn shift(dx: f64) -> PairMotion {
-        PairMotion {
-            kind: MotionKind::Homography,
-            h: Mat3::new(1.0, 0.0, dx, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
-            f: None,
-            matches: 100,
-            h_inliers: 100,
-            f_inliers: 0,
-        }
+        PairMotion::translation(dx, 0.0)
     }
 
     #[test]

@@ -126,12 +126,15 @@ pub struct EdgeRound {
 /// round's augmentation, builds the graph and labels its edges with `gt` (same frames). With
 /// `emb` (one row per entry of `dets`) the frame-to-frame links are gated by appearance as in
 /// tracking and every tracklet's appearance is kept; with `rows` (TrackletNet appearance rows,
-/// one per entry of `dets`) the windows carry them after the location rows.
+/// one per entry of `dets`) the windows carry them after the location rows. With `camera` (the
+/// image-based motion of the whole sequence's frame pairs, entry `k`: frame `k + 1` to `k + 2`)
+/// the tracklets are compensated and stabilised exactly as in tracking.
 #[allow(clippy::too_many_arguments)]
 pub fn edge_round(
     dets: &[Detection],
     emb: Option<&Embeddings>,
     rows: Option<&AppearanceRows>,
+    camera: Option<&[tnt_geom::PairMotion]>,
     gt: &[GtRecord],
     (first, last): (u32, u32),
     image: (f64, f64),
@@ -173,7 +176,8 @@ pub fn edge_round(
     };
     let emb = emb.map(|e| e.select(&idx));
     let sim = crate::appearance::sim(emb.as_ref());
-    let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim, None);
+    let camera = camera.map(|c| &c[((first - 1) as usize).min(c.len())..]);
+    let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim, camera);
     let ids = identities(&stage.tracklets, &local_gt);
     // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).
     let tracklets = stage.path.working(&stage.tracklets).into_owned();
@@ -322,6 +326,7 @@ mod tests {
             &dets,
             None,
             None,
+            None,
             &g,
             (1, 60),
             (1920.0, 1080.0),
@@ -341,6 +346,60 @@ mod tests {
         let mut b = WindowBatch::new(4, 64);
         assert!(pool.push(0, &mut rng, false, &mut b));
         assert_eq!(b.labels, vec![0]);
+    }
+
+    #[test]
+    fn image_camera_motion_links_a_shaking_view_from_the_window_start() {
+        use tnt_geom::PairMotion;
+        // The camera shakes 30 px right then left: frame f's image is shifted by o(f) = 30 px for
+        // even f. A person standing still in the scene jumps out of IoU range at every frame.
+        let steps: Vec<PairMotion> = (0..59)
+            .map(|k| PairMotion::translation(if k % 2 == 0 { 30.0 } else { -30.0 }, 0.0))
+            .collect();
+        let g: Vec<GtRecord> = (1..=60u32)
+            .map(|f| GtRecord {
+                frame: f,
+                id: 3,
+                bbox: BBox::new(
+                    500.0 + if f % 2 == 0 { 30.0 } else { 0.0 },
+                    100.0,
+                    40.0,
+                    100.0,
+                ),
+                consider: true,
+                class: tnt_mot::records::PEDESTRIAN,
+                visibility: 1.0,
+            })
+            .collect();
+        let dets: Vec<Detection> = g.iter().map(det).collect();
+        let cfg = TrackerConfig::default();
+        let round = |camera: Option<&[PairMotion]>| {
+            let mut rng = Rng::new(1);
+            edge_round(
+                &dets,
+                None,
+                None,
+                camera,
+                &g,
+                (12, 60),
+                (1920.0, 1080.0),
+                &cfg,
+                &EdgeAugment::default(),
+                &mut rng,
+                0,
+            )
+        };
+        // Frames 12..=60 (49 frames) in one tracklet: the steps are read from frame 12 on.
+        let with = round(Some(&steps));
+        assert_eq!(with.tracklets.len(), 1);
+        assert_eq!(with.tracklets[0].len(), 49);
+        // Without the camera the person falls apart into one-frame tracklets.
+        let without = round(None);
+        assert!(without.tracklets.len() > 1);
+        assert!(without.tracklets.iter().all(|t| t.len() == 1));
+        // Steps read from the sequence's first frame instead would be off by one: no long tracklet.
+        let late = round(Some(&steps[1..]));
+        assert!(late.tracklets.iter().all(|t| t.len() < 49));
     }
 
     #[test]
