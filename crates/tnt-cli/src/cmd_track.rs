@@ -236,7 +236,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     let mut frames = 0u64;
     eprintln!(
-        "{:<18} {:>7} {:>8} {:>9} {:>8} {:>7} {:>9}",
+        "{:<18} {:>7} {:>8} {:>9} {:>8} {:>7} {:>9}  camera",
         "sequence", "frames", "dets", "tracklets", "edges", "tracks", "ms"
     );
     for r in results {
@@ -244,8 +244,14 @@ pub fn run(a: TrackArgs) -> Result<()> {
         frames += s.frames as u64;
         let ms = 1e3 * (s.t_tracklets + s.t_graph + s.t_costs + s.t_cluster);
         eprintln!(
-            "{name:<18} {:>7} {:>8} {:>9} {:>8} {:>7} {:>9.1}",
-            s.frames, s.detections, s.tracklets, s.edges, s.trajectories, ms
+            "{name:<18} {:>7} {:>8} {:>9} {:>8} {:>7} {:>9.1}  {}",
+            s.frames,
+            s.detections,
+            s.tracklets,
+            s.edges,
+            s.trajectories,
+            ms,
+            s.camera.name()
         );
     }
     eprintln!(

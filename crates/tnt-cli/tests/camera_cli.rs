@@ -78,7 +78,7 @@ fn a_generated_moving_camera_sequence_carries_ground_truth_exactly_and_tracks() 
     // Tracking with compensation caches the estimates; velocity needs none.
     let cache = tempfile::tempdir().unwrap();
     for m in ["auto", "velocity", "epipolar", "homography"] {
-        tnt()
+        let run = tnt()
             .env("TNT_CACHE_DIR", cache.path())
             .arg("track")
             .arg(&seq)
@@ -87,6 +87,11 @@ fn a_generated_moving_camera_sequence_carries_ground_truth_exactly_and_tracks() 
             .assert()
             .success();
         assert!(dir.path().join(format!("out-{m}/CAM-05.txt")).is_file());
+        // The summary says where compensation came from: the frames, or none with velocity.
+        let err = String::from_utf8_lossy(&run.get_output().stderr).into_owned();
+        let line = err.lines().find(|l| l.starts_with("CAM-05")).unwrap_or("");
+        let want = if m == "velocity" { "static" } else { "frames" };
+        assert!(line.ends_with(want), "{m}: {line}");
     }
     let cached: Vec<_> = std::fs::read_dir(cache.path().join("camera"))
         .unwrap()

@@ -23,7 +23,7 @@ fn real_sequences_stay_above_a_floor_and_runs_are_deterministic() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     for out in [&a, &b] {
-        tnt()
+        let run = tnt()
             .arg("track")
             .arg(&root)
             .args([
@@ -36,6 +36,13 @@ fn real_sequences_stay_above_a_floor_and_runs_are_deterministic() {
             .arg(out)
             .assert()
             .success();
+        // No frames here: the moving camera of MOT17-11 is estimated from the tracklets.
+        let err = String::from_utf8_lossy(&run.get_output().stderr).into_owned();
+        let line = err
+            .lines()
+            .find(|l| l.starts_with("MOT17-11"))
+            .unwrap_or("");
+        assert!(line.ends_with("tracklets"), "{line}");
     }
     for s in ["MOT17-09-FRCNN.txt", "MOT17-11-FRCNN.txt"] {
         let x = std::fs::read(a.join(s)).unwrap();

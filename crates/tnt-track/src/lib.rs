@@ -27,4 +27,4 @@ pub mod trajectory;
 pub mod window;
 
 pub use config::TrackerConfig;
-pub use pipeline::{track, RunStats, Sequence, TrackOutput};
+pub use pipeline::{track, CameraSource, RunStats, Sequence, TrackOutput};

@@ -47,6 +47,31 @@ pub struct RunStats {
     pub t_costs: f64,
     /// Seconds clustering.
     pub t_cluster: f64,
+    /// Where camera-motion compensation came from.
+    pub camera: CameraSource,
+}
+
+/// Where a sequence's camera-motion compensation came from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum CameraSource {
+    /// None: a static camera, no frames and `ego_motion` off, or `motion = "velocity"`.
+    #[default]
+    Static,
+    /// The frame images (feature matches, homographies, F).
+    Frames,
+    /// The tracklets themselves (`ego_motion`).
+    Tracklets,
+}
+
+impl CameraSource {
+    /// A short name for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            CameraSource::Static => "static",
+            CameraSource::Frames => "frames",
+            CameraSource::Tracklets => "tracklets",
+        }
+    }
 }
 
 /// Inputs that stay fixed for one sequence.
@@ -119,6 +144,8 @@ pub struct TrackletStage {
     pub tracklets: Vec<Tracklet>,
     /// The camera path (the identity unless `ego_motion` found the camera moving).
     pub path: CameraPath,
+    /// Where the compensation came from.
+    pub source: CameraSource,
 }
 
 /// The tracklet stage on renumbered detections of frames `1..=len`: filtering, frame-to-frame
@@ -148,7 +175,8 @@ pub fn tracklet_stage(
             epipolar: EpipolarOptions::default(),
         };
         let tracklets = generate(&dets, &off, len, &model, appearance, cfg);
-        let path = if cfg.camera_stabilise && camera_moves(steps) {
+        let moves = camera_moves(steps);
+        let path = if cfg.camera_stabilise && moves {
             stabilised_path(steps, len, image.unwrap_or(ASSUMED_IMAGE))
         } else {
             CameraPath::identity(len)
@@ -157,6 +185,11 @@ pub fn tracklet_stage(
             detections: dets.len(),
             tracklets,
             path,
+            source: if moves {
+                CameraSource::Frames
+            } else {
+                CameraSource::Static
+            },
         };
     }
     let mut tracklets = generate(&dets, &off, len, motion, appearance, cfg);
@@ -173,10 +206,16 @@ pub fn tracklet_stage(
             path = CameraPath::estimate(&tracklets, len, &ego);
         }
     }
+    let source = if path.is_identity() {
+        CameraSource::Static
+    } else {
+        CameraSource::Tracklets
+    };
     TrackletStage {
         detections: dets.len(),
         tracklets,
         path,
+        source,
     }
 }
 
@@ -220,6 +259,7 @@ pub fn track(
     let stage = tracklet_stage(&local, len, seq.image, cfg, motion, appearance, camera);
     stats.detections = stage.detections;
     stats.tracklets = stage.tracklets.len();
+    stats.camera = stage.source;
     let (tracklets, path) = (stage.tracklets, stage.path);
     let work = path.working(&tracklets);
     let work: &[Tracklet] = &work;
