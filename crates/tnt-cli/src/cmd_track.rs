@@ -105,14 +105,13 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
                         .context("loading the built-in TrackletNet model")?,
                     Some(
                         crate::nn::default_app_scorer()
-                            .context("loading the built-in appearance TrackletNet model")?
-                            .with_batch_size(cfg.batch_size),
+                            .context("loading the built-in appearance TrackletNet model")?,
                     ),
                 ),
             };
             Ok(Box::new(crate::nn::TrackletNetCost {
                 scorer: scorer.with_batch_size(cfg.batch_size),
-                app,
+                app: app.map(|s| s.with_batch_size(cfg.batch_size)),
                 chunk: cfg.batch_size.max(1) * 4,
             }))
         }

@@ -52,19 +52,24 @@ pub struct AppearanceStats {
     pub boxes: usize,
 }
 
+/// Indices of the gt records that `keep` accepts, grouped by id, each group sorted by frame.
+fn by_id(gt: &[GtRecord], keep: impl Fn(&GtRecord) -> bool) -> BTreeMap<i64, Vec<usize>> {
+    let mut groups: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
+    for (i, r) in gt.iter().enumerate() {
+        if keep(r) {
+            groups.entry(r.id).or_default().push(i);
+        }
+    }
+    for v in groups.values_mut() {
+        v.sort_by_key(|&i| gt[i].frame);
+    }
+    groups
+}
+
 /// Indices of the consider-pedestrian gt records of frames `first..=last`, grouped by id, each
 /// group sorted by frame.
 fn tracks_of(gt: &[GtRecord], (first, last): (u32, u32)) -> BTreeMap<i64, Vec<usize>> {
-    let mut by_id: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
-    for (i, r) in gt.iter().enumerate() {
-        if (first..=last).contains(&r.frame) && r.is_target() {
-            by_id.entry(r.id).or_default().push(i);
-        }
-    }
-    for v in by_id.values_mut() {
-        v.sort_by_key(|&i| gt[i].frame);
-    }
-    by_id
+    by_id(gt, |r| (first..=last).contains(&r.frame) && r.is_target())
 }
 
 /// For each detection, the gt record of its frame it overlaps most (IoU >= `min_iou`), if any.
@@ -214,12 +219,7 @@ impl AppearanceStats {
     pub fn simulate_gt(&self, gt: &[GtRecord], rng: &mut Rng) -> AppearanceRows {
         let d = self.d;
         let mut values = vec![0.0f32; gt.len() * d];
-        let mut by_id: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
-        for (i, r) in gt.iter().enumerate() {
-            by_id.entry(r.id).or_default().push(i);
-        }
-        for idx in by_id.values_mut() {
-            idx.sort_by_key(|&i| gt[i].frame);
+        for idx in by_id(gt, |_| true).values() {
             let mean = self.identity(rng);
             let mut drift = vec![0.0f64; d];
             let mut prev: Option<u32> = None;

@@ -8,7 +8,7 @@ use crate::appearance::{track_appearance, Embeddings, TrackAppearance};
 use crate::config::{Matcher, TrackerConfig};
 use crate::graph::{build, window_order};
 use crate::motion::ConstantVelocity;
-use crate::pipeline::{local_window, tracklet_stage};
+use crate::pipeline::{local_window, tracklet_stage, window_steps};
 use crate::rng::Rng;
 use crate::tracklet::{associate, Tracklet};
 use crate::window::{track_rows, AppearanceRows, Placement, TrackFeatures, WindowBatch};
@@ -176,7 +176,7 @@ pub fn edge_round(
     };
     let emb = emb.map(|e| e.select(&idx));
     let sim = crate::appearance::sim(emb.as_ref());
-    let camera = camera.map(|c| &c[((first - 1) as usize).min(c.len())..]);
+    let camera = camera.map(|c| window_steps(c, first));
     let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim, camera);
     let ids = identities(&stage.tracklets, &local_gt);
     // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).

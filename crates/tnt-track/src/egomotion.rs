@@ -141,12 +141,20 @@ impl CameraPath {
                 steps[f] = (median(&mut a), median(&mut b), median(&mut c));
             }
         }
-        // Static-camera test on the typical step: its displacement at the image centre of mass.
+        // Two tests, in one pass over the votes. Static camera: the typical step's displacement at
+        // the tracklets' centre of mass is under the deadband. Coherence: a moving camera shifts
+        // every tracklet alike, so the steps explain much of the tracklets' motion; people walking
+        // their own ways leave most of it unexplained.
         let mut mags: Vec<f64> = Vec::new();
         let mut scales: Vec<f64> = Vec::new();
+        let (mut raw, mut left) = (0.0f64, 0.0f64);
         for f in 2..n {
+            let (s, tx, ty) = steps[f];
+            for x in &votes[f] {
+                raw += (x[3] - x[1]).hypot(x[4] - x[2]);
+                left += (x[3] - s * x[1] - tx).hypot(x[4] - s * x[2] - ty);
+            }
             if votes[f].len() >= min_votes {
-                let (s, tx, ty) = steps[f];
                 let (cx, cy) = votes[f]
                     .iter()
                     .fold((0.0, 0.0), |a, x| (a.0 + x[1], a.1 + x[2]));
@@ -161,16 +169,6 @@ impl CameraPath {
                 && (!opts.scale || median(&mut scales) < deadband / 1000.0))
         {
             return CameraPath::identity(len);
-        }
-        // Coherence test: a moving camera shifts every tracklet alike, so the steps explain much of
-        // the tracklets' motion; people walking their own ways leave most of it unexplained.
-        let (mut raw, mut left) = (0.0f64, 0.0f64);
-        for f in 2..n {
-            let (s, tx, ty) = steps[f];
-            for x in &votes[f] {
-                raw += (x[3] - x[1]).hypot(x[4] - x[2]);
-                left += (x[3] - s * x[1] - tx).hypot(x[4] - s * x[2] - ty);
-            }
         }
         let explained = if raw > 0.0 { 1.0 - left / raw } else { 0.0 };
         if explained < opts.min_explained {

@@ -219,6 +219,12 @@ pub fn tracklet_stage(
     }
 }
 
+/// The image-based steps of a window starting at frame `first` of a sequence whose steps are
+/// `steps` (`steps[k]`: frame `k + 1` to `k + 2`), renumbered like the window's frames.
+pub(crate) fn window_steps(steps: &[PairMotion], first: u32) -> &[PairMotion] {
+    &steps[(first.saturating_sub(1) as usize).min(steps.len())..]
+}
+
 /// Tracks frames `first..=last` of a sequence as if it began at `first`. With embeddings in `seq`,
 /// frame-to-frame links are gated by `cfg.appearance_gate`, and `app_model` (if given) stacks
 /// appearance similarities on the scorer's edge costs.
@@ -255,7 +261,7 @@ pub fn track(
         ..Default::default()
     };
     let t0 = Instant::now();
-    let camera = seq.camera.map(|c| &c[(shift as usize).min(c.len())..]);
+    let camera = seq.camera.map(|c| window_steps(c, seq.first));
     let stage = tracklet_stage(&local, len, seq.image, cfg, motion, appearance, camera);
     stats.detections = stage.detections;
     stats.tracklets = stage.tracklets.len();
