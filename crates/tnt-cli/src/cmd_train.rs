@@ -158,7 +158,7 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
                 &seq,
                 &dets,
                 cfg.motion,
-                crate::camera::cache_dir(false).as_deref(),
+                crate::camera::cache_dir(a.app.no_cache).as_deref(),
             )?
             .map(|c| c.0);
             Ok(SeqData {
