@@ -60,7 +60,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
     let gts = tnt_mot::eval::load_all_gt(std::slice::from_ref(&seq))?;
     let mut runs = Vec::new();
     for (name, extra) in [
-        ("tracklets-only", vec!["passes=0".to_string()]),
+        ("tracklets-only", vec!["linking=\"none\"".to_string()]),
         ("tnt", vec![]),
         ("tnt-motion-cost", vec!["cost=motion".to_string()]),
     ] {

@@ -3,7 +3,7 @@
 //! order, at most `passes` passes. Move costs are incremental: per tracklet, the summed edge cost to
 //! each cluster holding one of its neighbours is kept up to date, so no cluster is ever re-summed.
 
-use crate::config::{Moves, TrackerConfig};
+use crate::config::{Linking, Moves, TrackerConfig};
 use crate::graph::Graph;
 use crate::tracklet::Tracklet;
 
@@ -373,6 +373,145 @@ impl<'a> State<'a> {
     }
 }
 
+/// Largest competing group (candidate predecessors x successors) solved as one dense assignment
+/// problem; a larger group (a dense crowd over a long time) is linked greedily, cheapest first.
+pub const MAX_GROUP_CELLS: usize = 1 << 22;
+
+/// Joins tracklets into trajectories as `cfg.linking` says; returns them like [`cluster`].
+pub fn join(
+    tr: &[Tracklet],
+    g: &Graph,
+    costs: &[f64],
+    cfg: &TrackerConfig,
+) -> (Vec<Vec<usize>>, ClusterStats) {
+    match cfg.linking {
+        Linking::Search => cluster(tr, g, costs, cfg),
+        Linking::LinksSearch => cluster_from(
+            tr,
+            g,
+            costs,
+            cfg,
+            link_chains(tr, g, costs, MAX_GROUP_CELLS),
+        ),
+        Linking::Links | Linking::None => {
+            let fixed = TrackerConfig {
+                passes: 0,
+                ..cfg.clone()
+            };
+            let init = if cfg.linking == Linking::None {
+                (0..tr.len()).map(|t| vec![t]).collect()
+            } else {
+                link_chains(tr, g, costs, MAX_GROUP_CELLS)
+            };
+            cluster_from(tr, g, costs, &fixed, init)
+        }
+    }
+}
+
+fn find(parent: &mut [usize], mut x: usize) -> usize {
+    while parent[x] != x {
+        parent[x] = parent[parent[x]];
+        x = parent[x];
+    }
+    x
+}
+
+/// The least-cost one-to-one links: among the edges of negative cost (the earlier-ending tracklet
+/// also starting earlier), each tracklet gets at most one successor and one predecessor so that the
+/// summed cost is least. Tracklets compete only within connected groups of candidate links, and
+/// each group is one assignment problem (greedy, cheapest first, beyond `max_cells` candidate
+/// cells). Returns the chains, cut where a member conflicts with an earlier one, every tracklet in
+/// exactly one.
+pub fn link_chains(tr: &[Tracklet], g: &Graph, costs: &[f64], max_cells: usize) -> Vec<Vec<usize>> {
+    let n = tr.len();
+    let cand: Vec<(usize, usize, f64)> = g
+        .edges
+        .iter()
+        .zip(costs)
+        .filter(|&(_, &c)| c < 0.0)
+        .map(|(&e, &c)| {
+            let (a, b) = crate::graph::window_order(tr, e);
+            (a, b, c)
+        })
+        .filter(|&(a, b, _)| tr[b].start > tr[a].start)
+        .collect();
+    // Predecessor a is node a, successor b is node n + b.
+    let mut parent: Vec<usize> = (0..2 * n).collect();
+    for &(a, b, _) in &cand {
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, n + b));
+        if ra != rb {
+            parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for (k, &(a, _, _)) in cand.iter().enumerate() {
+        groups.entry(find(&mut parent, a)).or_default().push(k);
+    }
+    let (mut succ, mut pred) = (vec![usize::MAX; n], vec![usize::MAX; n]);
+    let mut row = vec![usize::MAX; n];
+    let mut col = vec![usize::MAX; n];
+    for links in groups.values() {
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
+        for &k in links {
+            let (a, b, _) = cand[k];
+            if row[a] == usize::MAX {
+                row[a] = rows.len();
+                rows.push(a);
+            }
+            if col[b] == usize::MAX {
+                col[b] = cols.len();
+                cols.push(b);
+            }
+        }
+        let (nr, nc) = (rows.len(), cols.len());
+        let mut solved = false;
+        if nr * nc <= max_cells {
+            // Cells without a candidate cost 0, the same as leaving both ends unlinked.
+            let mut m = vec![0.0f64; nr * nc];
+            for &k in links {
+                let (a, b, c) = cand[k];
+                m[row[a] * nc + col[b]] = c;
+            }
+            if let Ok((ri, ci)) = lsap::solve(nr, nc, &m, false) {
+                for (r, c) in ri.into_iter().zip(ci) {
+                    if m[r * nc + c] < 0.0 {
+                        succ[rows[r]] = cols[c];
+                        pred[cols[c]] = rows[r];
+                    }
+                }
+                solved = true;
+            }
+        }
+        if !solved {
+            let mut order = links.clone();
+            order.sort_by(|&x, &y| cand[x].2.total_cmp(&cand[y].2).then(x.cmp(&y)));
+            for k in order {
+                let (a, b, _) = cand[k];
+                if succ[a] == usize::MAX && pred[b] == usize::MAX {
+                    succ[a] = b;
+                    pred[b] = a;
+                }
+            }
+        }
+        rows.iter().for_each(|&a| row[a] = usize::MAX);
+        cols.iter().for_each(|&b| col[b] = usize::MAX);
+    }
+    let mut out = Vec::new();
+    for head in (0..n).filter(|&t| pred[t] == usize::MAX) {
+        let mut piece: Vec<usize> = Vec::new();
+        let mut t = head;
+        while t != usize::MAX {
+            if piece.iter().any(|&u| g.conflict(u, t)) {
+                out.push(std::mem::take(&mut piece));
+            }
+            piece.push(t);
+            t = succ[t];
+        }
+        out.push(piece);
+    }
+    out
+}
+
 /// Clusters tracklets given the graph and one cost per edge (`costs[k]` for `g.edges[k]`).
 /// Returns the clusters (each sorted by end frame) and statistics.
 pub fn cluster(
@@ -498,6 +637,42 @@ mod tests {
         }
         c.sort();
         c
+    }
+
+    #[test]
+    fn links_are_the_least_cost_assignment() {
+        // 0 and 1 end together, 2 and 3 start together. Cheapest first would take 0-2 (-3) and
+        // leave 1 and 3 alone (-3); the assignment pairs 0-3 and 1-2 (-4.5).
+        let t = vec![tr(1, 10), tr(1, 10), tr(15, 25), tr(15, 25)];
+        let (g, c) = graph(
+            4,
+            &[(0, 2, -3.0), (0, 3, -2.0), (1, 2, -2.5), (1, 3, 1.0)],
+            &[(0, 1), (2, 3)],
+        );
+        let links = link_chains(&t, &g, &c, MAX_GROUP_CELLS);
+        assert_eq!(sorted(links), vec![vec![0, 3], vec![1, 2]]);
+        let greedy = link_chains(&t, &g, &c, 0);
+        assert_eq!(sorted(greedy), vec![vec![0, 2], vec![1], vec![3]]);
+        let (cl, st) = join(&t, &g, &c, &TrackerConfig::default());
+        assert_eq!(sorted(cl), vec![vec![0, 3], vec![1, 2]]);
+        assert_eq!(st.cost, -4.5);
+        assert_eq!(st.passes, 0);
+    }
+
+    #[test]
+    fn links_skip_positive_costs_and_cut_conflicting_chains() {
+        // 0 -> 1 -> 2 are good links, but 0 and 2 conflict: the chain is cut before 2; the costly
+        // 2 -> 3 link is never taken.
+        let t = vec![tr(1, 10), tr(8, 12), tr(11, 20), tr(25, 30)];
+        let (g, c) = graph(4, &[(0, 1, -2.0), (1, 2, -2.0), (2, 3, 0.5)], &[(0, 2)]);
+        let links = link_chains(&t, &g, &c, MAX_GROUP_CELLS);
+        assert_eq!(sorted(links), vec![vec![0, 1], vec![2], vec![3]]);
+        let none = TrackerConfig {
+            linking: Linking::None,
+            ..TrackerConfig::default()
+        };
+        let (cl, _) = join(&t, &g, &c, &none);
+        assert_eq!(cl.len(), 4);
     }
 
     #[test]

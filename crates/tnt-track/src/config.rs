@@ -58,6 +58,21 @@ pub enum Moves {
     Assign,
 }
 
+/// How tracklets are joined into trajectories.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Linking {
+    /// One-to-one links of least total cost: each tracklet gets at most one successor and one
+    /// predecessor among its negative-cost edges (an assignment problem, solved exactly).
+    Links,
+    /// The paper's greedy search with its five moves, from singletons (reference section 9).
+    Search,
+    /// The five-move search, started from the chains of `links`.
+    LinksSearch,
+    /// No linking: every tracklet is a trajectory of its own (for diagnostics).
+    None,
+}
+
 /// Tracker configuration (the `[tracker]` of a TOML file). Defaults follow the original TNT code except
 /// where a field's comment says it was tuned (on the MOT17 first halves only).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -114,7 +129,11 @@ pub struct TrackerConfig {
     pub cost_bias: f64,
     /// Added to every edge cost (negative values favour linking; a prior shift for a model trained on balanced pairs).
     pub edge_offset: f64,
-    /// Maximum clustering passes.
+    /// How tracklets are joined: `links` (default: one-to-one links of least total cost; on the
+    /// MOT17 first halves it tied `search`, and it beat it on every held-out set), `search` (the
+    /// paper's five-move clustering) `links-search` (the search started from the links) or `none` (tracklets alone).
+    pub linking: Linking,
+    /// Maximum clustering passes of the five-move search.
     pub passes: usize,
     /// Enabled moves.
     pub moves: Moves,
@@ -183,6 +202,7 @@ impl Default for TrackerConfig {
             cost: CostKind::Linear,
             cost_bias: 0.0,
             edge_offset: 0.0,
+            linking: Linking::Links,
             passes: 20,
             moves: Moves::All,
             interpolate: true,

@@ -9,7 +9,7 @@ use crate::appearance::{
     app_features, stacked_cost, track_appearance, Embeddings, TrackAppearance,
 };
 use crate::camera::{camera_moves, stabilised_path, CameraModel, MotionMode};
-use crate::cluster::{cluster, ClusterStats};
+use crate::cluster::{join, ClusterStats};
 use crate::config::{AppStack, TrackerConfig};
 use crate::cost::EdgeScorer;
 use crate::detections::prepare;
@@ -291,7 +291,7 @@ pub fn track(
         costs.iter_mut().for_each(|c| *c += cfg.edge_offset);
     }
     let t3 = Instant::now();
-    let (clusters, cstats) = cluster(work, &graph, &costs, cfg);
+    let (clusters, cstats) = join(work, &graph, &costs, cfg);
     let t4 = Instant::now();
     let mut records = crate::trajectory::trajectories(work, &clusters, cfg, shift);
     if !path.is_identity() {
