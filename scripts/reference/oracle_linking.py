@@ -4,11 +4,11 @@
 
 Usage (from the repository root):
     tnt track ../shared/data/MOT17/train --out /tmp/tk --frames second-half \
-        --set passes=0 --set interpolate=false --set smooth=0
+        --set 'linking="none"' --set interpolate=false --set smooth=0
     python scripts/reference/oracle_linking.py /tmp/tk ../shared/data/MOT17/train /tmp/oracle
     tnt eval --gt ../shared/data/MOT17/train --tracker /tmp/oracle --frames second-half
 
-With `passes=0` every tracklet is its own output track. In each frame the tracks are matched to
+With `linking = "none"` every tracklet is its own output track. In each frame the tracks are matched to
 the considered pedestrian gt boxes (Hungarian on IoU, IoU >= 0.5). A track whose most frequent
 gt identity covers at least half of its boxes takes that identity; any other track keeps an
 identity of its own. Tracks with one identity are merged (the first box wins in a frame both

@@ -1,4 +1,6 @@
-//! Tracklet clustering (reference section 9): greedy local search over five moves (split, assign,
+//! Joining tracklets into trajectories. By default ([`link_chains`]) the one-to-one links of least
+//! total cost, an assignment problem per group of competing tracklets. The paper's clustering
+//! (reference section 9, [`cluster`]): greedy local search over five moves (split, assign,
 //! merge, switch, break) under the chain-feasibility rule, first improvement per tracklet in end-frame
 //! order, at most `passes` passes. Move costs are incremental: per tracklet, the summed edge cost to
 //! each cluster holding one of its neighbours is kept up to date, so no cluster is ever re-summed.

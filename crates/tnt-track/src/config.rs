@@ -129,9 +129,9 @@ pub struct TrackerConfig {
     pub cost_bias: f64,
     /// Added to every edge cost (negative values favour linking; a prior shift for a model trained on balanced pairs).
     pub edge_offset: f64,
-    /// How tracklets are joined: `links` (default: one-to-one links of least total cost; on the
-    /// MOT17 first halves it tied `search`, and it beat it on every held-out set), `search` (the
-    /// paper's five-move clustering) `links-search` (the search started from the links) or `none` (tracklets alone).
+    /// How tracklets are joined: `links` (default: one-to-one links of least total cost; it tied
+    /// `search` on the MOT17 first halves and beat it on the held-out sets), `search` (the paper's
+    /// five-move clustering), `links-search` (the search started from the links) or `none`.
     pub linking: Linking,
     /// Maximum clustering passes of the five-move search.
     pub passes: usize,

@@ -2,7 +2,7 @@
 //!
 //! detections → [`tracklet`] (frame-to-frame links behind a [`motion::MotionModel`]) → [`graph`]
 //! (neighbours and conflicts) → [`cost`] (one cost per edge, computed up front) → [`cluster`]
-//! (five-move greedy search) → [`trajectory`] (interpolation, MOTChallenge records).
+//! (least-cost one-to-one links, or the five-move greedy search) → [`trajectory`] (interpolation, MOTChallenge records).
 #![warn(missing_docs)]
 
 pub mod appearance;
