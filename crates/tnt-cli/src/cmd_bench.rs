@@ -345,14 +345,15 @@ pub struct BenchTrackArgs {
     /// Setting overrides.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// TrackletNet model file.
+    /// Edge model file, as for `tnt track`: a TrackletNet `.safetensors` or a linear `.toml`.
     #[arg(long)]
     pub model: Option<PathBuf>,
 }
 
 fn bench_track(a: BenchTrackArgs) -> Result<()> {
     use rayon::prelude::*;
-    let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
+    let mut cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
+    crate::cmd_track::cost_for_model(&mut cfg, a.model.as_deref(), &a.set);
     let seqs = tnt_mot::discover(&a.input, None)?;
     let scorer = crate::cmd_track::scorer(&cfg, a.model.as_deref())?;
     let det = std::path::Path::new("det/det.txt");

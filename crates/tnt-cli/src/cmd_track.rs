@@ -81,6 +81,20 @@ pub fn parse_motion(s: &str) -> std::result::Result<MotionMode, String> {
     }
 }
 
+/// A `--model` file sets the cost kind (`.toml`: linear, else TrackletNet) unless `--set cost=...`
+/// names one.
+pub fn cost_for_model(cfg: &mut TrackerConfig, model: Option<&Path>, set: &[String]) {
+    if let Some(m) = model {
+        if !set.iter().any(|s| s.trim_start().starts_with("cost")) {
+            cfg.cost = if m.extension().is_some_and(|e| e == "toml") {
+                CostKind::Linear
+            } else {
+                CostKind::Trackletnet
+            };
+        }
+    }
+}
+
 /// Builds the edge scorer the settings ask for.
 pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeScorer>> {
     match cfg.cost {
@@ -191,15 +205,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
         cfg.motion = m;
     }
     let camera_cache = crate::camera::cache_dir(a.app.no_cache);
-    if let Some(m) = a.model.as_deref() {
-        if !a.set.iter().any(|s| s.trim_start().starts_with("cost")) {
-            cfg.cost = if m.extension().is_some_and(|e| e == "toml") {
-                CostKind::Linear
-            } else {
-                CostKind::Trackletnet
-            };
-        }
-    }
+    cost_for_model(&mut cfg, a.model.as_deref(), &a.set);
     let seqs = tnt_mot::discover(input, a.seqs.as_deref())?;
     let scorer = scorer(&cfg, a.model.as_deref())?;
     let appearance = a.app.setup(&seqs)?;

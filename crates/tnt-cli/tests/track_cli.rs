@@ -244,6 +244,20 @@ fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
         .assert()
         .success();
     assert!(out.join("MOT17-09-FRCNN.txt").exists());
+    // `tnt bench track --model` picks the cost from the file, as `tnt track` does.
+    let net =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/trackletnet-fast.safetensors");
+    for (file, kind) in [(&model, "cost Linear"), (&net, "cost Trackletnet")] {
+        let o = tnt()
+            .args(["bench", "track"])
+            .arg(&root)
+            .args(["--repeat", "1", "--frames", "second-half", "--model"])
+            .arg(file)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success() && text.contains(kind), "{text}");
+    }
     // A model whose feature list does not match is refused, naming the file.
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, text.replace("\"gap\"", "\"gap_frames\"")).unwrap();
