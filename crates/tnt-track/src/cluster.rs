@@ -379,35 +379,25 @@ impl<'a> State<'a> {
 /// problem; a larger group (a dense crowd over a long time) is linked greedily, cheapest first.
 pub const MAX_GROUP_CELLS: usize = 1 << 22;
 
-/// Joins tracklets into trajectories as `cfg.linking` says; returns them like [`cluster`].
+/// Joins tracklets into trajectories as `cfg.linking` says; returns them like [`cluster`]. Every
+/// mode is [`cluster_from`] from a starting partition (singletons or the links' chains), with the
+/// search's passes only for `search` and `links-search`.
 pub fn join(
     tr: &[Tracklet],
     g: &Graph,
     costs: &[f64],
     cfg: &TrackerConfig,
 ) -> (Vec<Vec<usize>>, ClusterStats) {
-    match cfg.linking {
-        Linking::Search => cluster(tr, g, costs, cfg),
-        Linking::LinksSearch => cluster_from(
-            tr,
-            g,
-            costs,
-            cfg,
-            link_chains(tr, g, costs, MAX_GROUP_CELLS),
-        ),
-        Linking::Links | Linking::None => {
-            let fixed = TrackerConfig {
-                passes: 0,
-                ..cfg.clone()
-            };
-            let init = if cfg.linking == Linking::None {
-                (0..tr.len()).map(|t| vec![t]).collect()
-            } else {
-                link_chains(tr, g, costs, MAX_GROUP_CELLS)
-            };
-            cluster_from(tr, g, costs, &fixed, init)
-        }
-    }
+    let init = match cfg.linking {
+        Linking::Search | Linking::None => (0..tr.len()).map(|t| vec![t]).collect(),
+        Linking::Links | Linking::LinksSearch => link_chains(tr, g, costs, MAX_GROUP_CELLS),
+    };
+    let search = matches!(cfg.linking, Linking::Search | Linking::LinksSearch);
+    let cfg = TrackerConfig {
+        passes: if search { cfg.passes } else { 0 },
+        ..cfg.clone()
+    };
+    cluster_from(tr, g, costs, &cfg, init)
 }
 
 fn find(parent: &mut [usize], mut x: usize) -> usize {

@@ -162,7 +162,7 @@ pub struct TrackerConfig {
     /// Estimate camera motion from the tracklets themselves and link, score and interpolate in the
     /// stabilised frame (a no-op when the camera is found static). Used only without image-based
     /// compensation and never with `motion = "velocity"`. On by default: on the MOT17 first halves
-    /// (linear cost) HOTA 58.13 / IDF1 66.55 with it, 57.55 / 65.52 without.
+    /// (linear cost, `links`) HOTA 58.05 / IDF1 66.69 with it, 57.46 / 65.37 without.
     pub ego_motion: bool,
     /// Camera-motion estimate: tracklets that must span a frame step for it to get its own estimate.
     pub ego_min_votes: usize,
