@@ -91,6 +91,13 @@ pub struct TrackerConfig {
     pub merge_iou: f64,
     /// Frame-to-frame association needs IoU >= this.
     pub iou_thresh: f64,
+    /// A match with IoU below this (and >= `iou_thresh`) is dropped when another pairing of its
+    /// track or detection has IoU >= `contest_iou`, so a weak match in a crowd ends the tracklet and
+    /// the linking decides (<= `iou_thresh`, the default, disables it: 0.65 helped the MOT17 first
+    /// halves but cost the PETS09 FRCNN first half 5 HOTA; README, *Contested matches*).
+    pub iou_sure: f64,
+    /// Runner-up IoU that makes a weak match contested (see `iou_sure`).
+    pub contest_iou: f64,
     /// Greedy (original) or Hungarian frame-to-frame matching.
     pub matcher: Matcher,
     /// Camera-motion compensation from the frames: `auto`, `epipolar`, `homography` or `velocity`
@@ -185,6 +192,8 @@ impl Default for TrackerConfig {
             det_thresh: 0.0,
             merge_iou: 0.7,
             iou_thresh: 0.5,
+            iou_sure: 0.0,
+            contest_iou: 0.1,
             matcher: Matcher::Greedy,
             motion: crate::camera::MotionMode::Auto,
             camera_stabilise: true,

@@ -102,6 +102,31 @@ pub fn associate(
     out
 }
 
+/// Drops matches whose IoU is below `cfg.iou_sure` while another pairing of the same track or
+/// detection reaches `cfg.contest_iou` (a weak match in a crowd ends the tracklet instead).
+fn drop_contested(
+    matches: Vec<(usize, usize)>,
+    scores: &[f64],
+    nc: usize,
+    cfg: &TrackerConfig,
+) -> Vec<(usize, usize)> {
+    if cfg.iou_sure <= cfg.iou_thresh || nc == 0 {
+        return matches;
+    }
+    let nr = scores.len() / nc;
+    matches
+        .into_iter()
+        .filter(|&(r, c)| {
+            if scores[r * nc + c] >= cfg.iou_sure {
+                return true;
+            }
+            let row = (0..nc).filter(|&j| j != c).map(|j| scores[r * nc + j]);
+            let col = (0..nr).filter(|&i| i != r).map(|i| scores[i * nc + c]);
+            row.chain(col).all(|v| v < cfg.contest_iou)
+        })
+        .collect()
+}
+
 /// Appearance lookup for association: cosine similarity of two detections' embeddings, if any.
 pub trait AppearanceSim: Sync {
     /// Cosine similarity of detections `a` and `b` (indices into the detection file), or None.
@@ -156,6 +181,7 @@ pub fn generate(
             cfg.iou_thresh,
             cfg.matcher,
         );
+        let matches = drop_contested(matches, &scores, cur.len(), cfg);
         let mut taken = vec![false; cur.len()];
         let mut next = Vec::with_capacity(cur.len());
         // The detection each active tracklet continues with, if any.
@@ -252,6 +278,37 @@ mod tests {
             1,
             "short tracklets below 5 frames with score < 1 are dropped"
         );
+    }
+
+    #[test]
+    fn weak_matches_end_only_when_contested() {
+        // Frame 1: one 20 px wide box at x=0. Frame 2: its detection shifted by 5 px (IoU 0.6:
+        // weak) and, in the contested case, a second detection at x=-12 (IoU 0.25 with the track).
+        let run = |contested: bool| {
+            let mut dets = vec![det(1, 0.0, 0), det(2, 5.0, 1)];
+            if contested {
+                dets.push(det(2, -12.0, 2));
+            }
+            let off = vec![0, 0, 1, dets.len()];
+            let cfg = TrackerConfig {
+                min_len: 1,
+                iou_thresh: 0.4,
+                iou_sure: 0.65,
+                contest_iou: 0.1,
+                ..Default::default()
+            };
+            let t = generate(
+                &dets,
+                &off,
+                2,
+                &ConstantVelocity { frames: 5 },
+                &NoAppearance,
+                &cfg,
+            );
+            t.iter().map(|t| t.len()).max().unwrap()
+        };
+        assert_eq!(run(false), 2, "an uncontested weak match is kept");
+        assert_eq!(run(true), 1, "a contested weak match ends the tracklet");
     }
 
     #[test]
