@@ -34,7 +34,9 @@ Example:
 Estimates are recomputed (never read from the cache). Stage times are summed work per frame pair
 (frames are processed two at a time on a 2-core machine); `wall` is elapsed time per pair.
 Association errors (Table 3 of the paper): detections matched to ground truth per frame (IoU >= 0.5);
-FP = links between two different objects, FN = consecutive detections of one object left unlinked.")]
+FP = links between two different objects, FN = consecutive detections of one object left unlinked.
+A sequence made by `tnt synth moving-camera` also gets a `truth` row: its own camera.txt as the
+homography of every pair (the exact camera motion when the source was filmed by a static camera).")]
 pub struct BenchCameraArgs {
     /// A benchmark root or one sequence folder (with images).
     pub input: PathBuf,
@@ -66,7 +68,10 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
         MotionMode::Homography,
         MotionMode::Epipolar,
     ];
-    let mut totals = vec![tnt_track::links::LinkCounts::default(); modes.len()];
+    // Row `modes.len()`: the virtual camera of a generated sequence (`camera.txt`) as homography
+    // steps; the exact camera motion when the source sequence was filmed by a static camera.
+    let mut totals = vec![tnt_track::links::LinkCounts::default(); modes.len() + 1];
+    let mut any_truth = false;
     for seq in &seqs {
         let len = seq.info.seq_length;
         let det_path = seq.dir.join(&a.det);
@@ -135,13 +140,56 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
                 100.0 * counts.fnr()
             );
         }
+        let cam = seq.dir.join("camera.txt");
+        if cam.is_file() {
+            let m = crate::cmd_synth::read_camera_txt(&cam)?;
+            let exact: Vec<tnt_geom::PairMotion> = m
+                .windows(2)
+                .map(|w| tnt_geom::PairMotion {
+                    kind: MotionKind::Homography,
+                    h: w[1] * w[0].try_inverse().unwrap_or_else(tnt_geom::Mat3::identity),
+                    f: None,
+                    matches: 0,
+                    h_inliers: 0,
+                    f_inliers: 0,
+                })
+                .collect();
+            let c = tnt_track::TrackerConfig {
+                motion: MotionMode::Homography,
+                ..cfg.clone()
+            };
+            let counts = tnt_track::links::link_errors(
+                &local,
+                last + 1 - first,
+                image,
+                &c,
+                Some(&exact[(first as usize - 1).min(exact.len())..]),
+                &gt,
+            );
+            totals[modes.len()] = totals[modes.len()].add(counts);
+            any_truth = true;
+            println!(
+                "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%  (the generator's camera, camera.txt: exact for a static source)",
+                "truth",
+                counts.tp,
+                counts.fp,
+                counts.fn_,
+                100.0 * counts.fdr(),
+                100.0 * counts.fnr()
+            );
+        }
     }
     if seqs.len() > 1 {
         println!("all sequences:");
-        for (m, c) in modes.iter().zip(&totals) {
+        let names: Vec<&str> = modes
+            .iter()
+            .map(|m| m.name())
+            .chain(any_truth.then_some("truth"))
+            .collect();
+        for (m, c) in names.iter().zip(&totals) {
             println!(
                 "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%",
-                m.name(),
+                m,
                 c.tp,
                 c.fp,
                 c.fn_,

@@ -223,3 +223,32 @@ fn moving_camera(a: MovingCameraArgs) -> Result<()> {
     );
     Ok(())
 }
+
+/// Reads a generated sequence's `camera.txt`: per frame (1, 2, ...), the 3x3 source-to-output transform.
+pub(crate) fn read_camera_txt(path: &Path) -> Result<Vec<Mat3>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut out = Vec::new();
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .with_context(|| format!("{}:{}: expected numbers", path.display(), ln + 1))?;
+        if v.len() != 10 || v[0] as usize != out.len() + 1 {
+            bail!(
+                "{}:{}: expected `frame,m11,...,m33` for frame {}, got {} fields",
+                path.display(),
+                ln + 1,
+                out.len() + 1,
+                v.len()
+            );
+        }
+        out.push(Mat3::from_row_slice(&v[1..]));
+    }
+    Ok(out)
+}

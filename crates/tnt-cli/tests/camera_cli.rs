@@ -113,9 +113,32 @@ fn a_generated_moving_camera_sequence_carries_ground_truth_exactly_and_tracks() 
     // The benchmark prints stage times and the association errors of every mode.
     let out = tnt().args(["bench", "camera"]).arg(&seq).assert().success();
     let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
-    for w in ["ms/pair", "velocity", "auto", "FDR", "FNR"] {
+    for w in ["ms/pair", "velocity", "auto", "FDR", "FNR", "truth"] {
         assert!(text.contains(w), "{w} missing from:\n{text}");
     }
+    // The exact camera never links fewer true pairs than no compensation at speed 10.
+    let fns = |mode: &str| -> u64 {
+        let l = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(mode))
+            .unwrap();
+        let v: Vec<&str> = l.split_whitespace().collect();
+        v[v.iter().position(|w| *w == "FN").unwrap() + 1]
+            .parse()
+            .unwrap()
+    };
+    assert!(fns("truth") <= fns("velocity"), "{text}");
+    // A broken camera.txt is named with its line.
+    let cam = std::fs::read_to_string(seq.join("camera.txt")).unwrap();
+    let broken: Vec<&str> = cam
+        .lines()
+        .enumerate()
+        .map(|(i, l)| if i == 2 { "2,1,0,0" } else { l })
+        .collect();
+    std::fs::write(seq.join("camera.txt"), broken.join("\n")).unwrap();
+    let out = tnt().args(["bench", "camera"]).arg(&seq).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).to_string();
+    assert!(err.contains("camera.txt:3"), "{err}");
 }
 
 #[test]
