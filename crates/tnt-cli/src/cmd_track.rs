@@ -85,7 +85,8 @@ pub fn parse_motion(s: &str) -> std::result::Result<MotionMode, String> {
 /// names one.
 pub fn cost_for_model(cfg: &mut TrackerConfig, model: Option<&Path>, set: &[String]) {
     if let Some(m) = model {
-        if !set.iter().any(|s| s.trim_start().starts_with("cost")) {
+        let names_cost = |s: &String| s.split('=').next().is_some_and(|k| k.trim() == "cost");
+        if !set.iter().any(names_cost) {
             cfg.cost = if m.extension().is_some_and(|e| e == "toml") {
                 CostKind::Linear
             } else {
@@ -274,4 +275,28 @@ pub fn run(a: TrackArgs) -> Result<()> {
         print!("{}", crate::report::to_table(&res));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_model_file_sets_the_cost_unless_set_names_it() {
+        let pick = |model: &str, set: &[&str]| {
+            let mut c = TrackerConfig {
+                cost: CostKind::Motion,
+                ..Default::default()
+            };
+            let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+            cost_for_model(&mut c, Some(Path::new(model)), &set);
+            c.cost
+        };
+        assert_eq!(pick("m.toml", &[]), CostKind::Linear);
+        assert_eq!(pick("m.safetensors", &[]), CostKind::Trackletnet);
+        assert_eq!(pick("m.toml", &["cost=\"motion\""]), CostKind::Motion);
+        assert_eq!(pick("m.toml", &[" cost = \"motion\""]), CostKind::Motion);
+        // Another key that merely starts with "cost" does not name the cost.
+        assert_eq!(pick("m.toml", &["cost_bias=1.0"]), CostKind::Linear);
+    }
 }
