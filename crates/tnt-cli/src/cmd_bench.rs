@@ -23,6 +23,9 @@ pub enum BenchCmd {
     /// Time camera-motion estimation (ms per frame pair: decode, features, matching, RANSAC) and
     /// measure the paper's Table 3 (association FDR / FNR) with each motion mode.
     Camera(BenchCameraArgs),
+    /// Compare ORB with SIFT and Lucas-Kanade flow as camera-motion point matchers: ms per frame
+    /// pair, matches, and the accuracy of the fundamental matrix and homography they give.
+    Features(crate::bench_features::BenchFeaturesArgs),
 }
 
 /// Arguments of `tnt bench camera`.
@@ -500,6 +503,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Embed(a) => return bench_embed(a),
         BenchCmd::Trackletnet(a) => return bench_net(a),
         BenchCmd::Camera(a) => return bench_camera(a),
+        BenchCmd::Features(a) => return crate::bench_features::run(a),
     };
     let seqs = tnt_mot::discover(&a.gt, None)?;
     let opts = EvalOptions {

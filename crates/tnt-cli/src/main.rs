@@ -1,6 +1,7 @@
 //! `tnt`: the TrackletNet multi-object tracker's command line.
 
 mod appearance;
+mod bench_features;
 mod camera;
 mod cmd_bench;
 mod cmd_demo;

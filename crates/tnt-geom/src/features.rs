@@ -47,7 +47,7 @@ pub struct Features {
 }
 
 /// Whether `p` lies inside any box grown by `margin` of its size.
-fn on_boxes(p: Pt, boxes: &[BBox], margin: f64) -> bool {
+pub(crate) fn on_boxes(p: Pt, boxes: &[BBox], margin: f64) -> bool {
     boxes.iter().any(|b| {
         let (mx, my) = (b.w * margin, b.h * margin);
         p[0] >= b.x - mx && p[0] <= b.x + b.w + mx && p[1] >= b.y - my && p[1] <= b.y + b.h + my

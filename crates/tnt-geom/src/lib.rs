@@ -8,6 +8,7 @@
 //! predictor of Eq. 3 and homography box transfer). [`synth`] turns a real sequence into a
 //! moving-camera one with a known transform per frame; [`cache`] keeps a sequence's estimates on disk.
 #![warn(missing_docs)]
+pub mod alternatives;
 pub mod cache;
 pub mod error;
 pub mod estimate;
