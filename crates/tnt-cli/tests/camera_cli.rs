@@ -128,6 +128,16 @@ fn a_generated_moving_camera_sequence_carries_ground_truth_exactly_and_tracks() 
             .unwrap()
     };
     assert!(fns("truth") <= fns("velocity"), "{text}");
+    // The matcher comparison runs on the same sequence, with the exact camera's H error.
+    let out = tnt()
+        .args(["bench", "features", "--pairs", "2"])
+        .arg(&seq)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).to_string();
+    for w in ["orb", "sift", "lk-flow", "F err own", "H err"] {
+        assert!(text.contains(w), "{w} missing from:\n{text}");
+    }
     // A broken camera.txt is named with its line.
     let cam = std::fs::read_to_string(seq.join("camera.txt")).unwrap();
     let broken: Vec<&str> = cam
