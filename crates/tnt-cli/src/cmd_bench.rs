@@ -119,66 +119,40 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
             .ok()
             .map(|(w, h)| (w as f64, h as f64));
         let local_steps = &steps[(first as usize - 1).min(steps.len())..];
-        for (i, m) in modes.iter().enumerate() {
+        let score = |motion: MotionMode, steps: &[tnt_geom::PairMotion]| {
             let c = tnt_track::TrackerConfig {
-                motion: *m,
+                motion,
                 ..cfg.clone()
             };
-            let counts = tnt_track::links::link_errors(
-                &local,
-                last + 1 - first,
-                image,
-                &c,
-                Some(local_steps),
-                &gt,
-            );
+            tnt_track::links::link_errors(&local, last + 1 - first, image, &c, Some(steps), &gt)
+        };
+        for (i, m) in modes.iter().enumerate() {
+            let counts = score(*m, local_steps);
             totals[i] = totals[i].add(counts);
-            println!(
-                "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%",
-                m.name(),
-                counts.tp,
-                counts.fp,
-                counts.fn_,
-                100.0 * counts.fdr(),
-                100.0 * counts.fnr()
-            );
+            println!("{}", counts_line(m.name(), &counts));
         }
         let cam = seq.dir.join("camera.txt");
         if cam.is_file() {
-            let m = crate::cmd_synth::read_camera_txt(&cam)?;
-            let exact: Vec<tnt_geom::PairMotion> = m
-                .windows(2)
-                .map(|w| tnt_geom::PairMotion {
+            let path = crate::cmd_synth::read_camera_txt(&cam)?;
+            let exact: Vec<tnt_geom::PairMotion> = (0..path.len().saturating_sub(1))
+                .map(|k| tnt_geom::PairMotion {
                     kind: MotionKind::Homography,
-                    h: w[1] * w[0].try_inverse().unwrap_or_else(tnt_geom::Mat3::identity),
+                    h: tnt_geom::synth::relative(&path, k).unwrap_or_else(tnt_geom::Mat3::identity),
                     f: None,
                     matches: 0,
                     h_inliers: 0,
                     f_inliers: 0,
                 })
                 .collect();
-            let c = tnt_track::TrackerConfig {
-                motion: MotionMode::Homography,
-                ..cfg.clone()
-            };
-            let counts = tnt_track::links::link_errors(
-                &local,
-                last + 1 - first,
-                image,
-                &c,
-                Some(&exact[(first as usize - 1).min(exact.len())..]),
-                &gt,
+            let counts = score(
+                MotionMode::Homography,
+                &exact[(first as usize - 1).min(exact.len())..],
             );
             totals[modes.len()] = totals[modes.len()].add(counts);
             any_truth = true;
             println!(
-                "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%  (the generator's camera, camera.txt: exact for a static source)",
-                "truth",
-                counts.tp,
-                counts.fp,
-                counts.fn_,
-                100.0 * counts.fdr(),
-                100.0 * counts.fnr()
+                "{}  (the generator's camera, camera.txt: exact for a static source)",
+                counts_line("truth", &counts)
             );
         }
     }
@@ -190,18 +164,23 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
             .chain(any_truth.then_some("truth"))
             .collect();
         for (m, c) in names.iter().zip(&totals) {
-            println!(
-                "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%",
-                m,
-                c.tp,
-                c.fp,
-                c.fn_,
-                100.0 * c.fdr(),
-                100.0 * c.fnr()
-            );
+            println!("{}", counts_line(m, c));
         }
     }
     Ok(())
+}
+
+/// One motion mode's association errors as a report line.
+fn counts_line(name: &str, c: &tnt_track::links::LinkCounts) -> String {
+    format!(
+        "  {:<10} TP {:>6} FP {:>4} FN {:>5}  FDR {:>5.2}%  FNR {:>5.2}%",
+        name,
+        c.tp,
+        c.fp,
+        c.fn_,
+        100.0 * c.fdr(),
+        100.0 * c.fnr()
+    )
 }
 
 /// Arguments of `tnt bench trackletnet`.

@@ -233,6 +233,18 @@ mod tests {
         }
     }
 
+    /// Tracklets by constant velocity over 5 frames, without appearance.
+    fn by_velocity(dets: &[Det], off: &[usize], len: u32, cfg: &TrackerConfig) -> Vec<Tracklet> {
+        generate(
+            dets,
+            off,
+            len,
+            &ConstantVelocity { frames: 5 },
+            &NoAppearance,
+            cfg,
+        )
+    }
+
     #[test]
     fn links_moving_boxes_and_breaks_at_a_miss() {
         // Object A moves right 5 px/frame over frames 1..=6 but is missed at frame 4;
@@ -254,25 +266,11 @@ mod tests {
             min_len: 1,
             ..Default::default()
         };
-        let t = generate(
-            &dets,
-            &off,
-            6,
-            &ConstantVelocity { frames: 5 },
-            &NoAppearance,
-            &cfg,
-        );
+        let t = by_velocity(&dets, &off, 6, &cfg);
         let spans: Vec<(u32, u32)> = t.iter().map(|t| (t.start, t.end())).collect();
         assert_eq!(spans, vec![(1, 3), (1, 6), (5, 6)]);
         let cfg5 = TrackerConfig::default();
-        let t = generate(
-            &dets,
-            &off,
-            6,
-            &ConstantVelocity { frames: 5 },
-            &NoAppearance,
-            &cfg5,
-        );
+        let t = by_velocity(&dets, &off, 6, &cfg5);
         assert_eq!(
             t.len(),
             1,
@@ -297,14 +295,7 @@ mod tests {
                 contest_iou: 0.1,
                 ..Default::default()
             };
-            let t = generate(
-                &dets,
-                &off,
-                2,
-                &ConstantVelocity { frames: 5 },
-                &NoAppearance,
-                &cfg,
-            );
+            let t = by_velocity(&dets, &off, 2, &cfg);
             t.iter().map(|t| t.len()).max().unwrap()
         };
         assert_eq!(run(false), 2, "an uncontested weak match is kept");
