@@ -110,6 +110,10 @@ pub fn run(a: BenchFeaturesArgs) -> Result<()> {
             None
         };
         let last = len.min(a.pairs + 1);
+        let bar = crate::report::progress(
+            u64::from(last),
+            &format!("{{bar:30}} {{pos}}/{{len}} frames ({}) {{eta}}", seq.name()),
+        );
         let mut acc = vec![Acc::default(); PointMatcher::ALL.len()];
         let mut prev: Option<Gray> = None;
         let (mut fw, mut fh) = (0.0, 0.0);
@@ -118,6 +122,7 @@ pub fn run(a: BenchFeaturesArgs) -> Result<()> {
             let g = Gray::load(&path, opts.max_width)
                 .with_context(|| format!("reading {}", path.display()))?;
             (fw, fh) = (g.full.0 as f64, g.full.1 as f64);
+            bar.inc(1);
             let Some(p) = prev.replace(g) else {
                 continue;
             };
@@ -182,6 +187,7 @@ pub fn run(a: BenchFeaturesArgs) -> Result<()> {
                 }
             }
         }
+        bar.finish_and_clear();
         println!(
             "{} ({}x{}, {} pairs):",
             seq.name(),
