@@ -35,6 +35,24 @@ fn gt_as_tracker(seq: &std::path::Path, dir: &std::path::Path) -> std::path::Pat
     p
 }
 
+/// `tnt render SEQ --tracker TRK --out OUT` with `extra` arguments.
+fn render(
+    seq: &std::path::Path,
+    trk: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> assert_cmd::assert::Assert {
+    tnt()
+        .arg("render")
+        .arg(seq)
+        .arg("--tracker")
+        .arg(trk)
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .assert()
+}
+
 #[test]
 fn boxes_are_drawn_on_the_frames_and_the_rest_is_left_alone() {
     let seq = shared().join("MOT17-mini/train/MOT17-05-FRCNN");
@@ -43,15 +61,7 @@ fn boxes_are_drawn_on_the_frames_and_the_rest_is_left_alone() {
     // The ground truth as the tracker: gt id 1 is at (17, 150, 77, 191) in frame 1 and at
     // (20, 148, 78, 195) in frame 2.
     let trk = gt_as_tracker(&seq, dir.path());
-    tnt()
-        .arg("render")
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&trk)
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success();
+    render(&seq, &trk, &out, &[]).success();
     let names: Vec<_> = std::fs::read_dir(&out).unwrap().collect();
     assert_eq!(names.len(), 6, "one JPEG per frame");
     let drawn = image::open(out.join("000001.jpg")).unwrap().to_rgb8();
@@ -74,27 +84,11 @@ fn boxes_are_drawn_on_the_frames_and_the_rest_is_left_alone() {
     assert!(dist(pixel(&drawn, far.0, far.1), pixel(&orig, far.0, far.1)) < 25);
 
     // A second run into the same folder is refused, and a bad tracker file names its line.
-    let err = tnt()
-        .arg("render")
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&trk)
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .failure();
+    let err = render(&seq, &trk, &out, &[]).failure();
     assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("already exists"));
     let bad = dir.path().join("bad.txt");
     std::fs::write(&bad, "1,1,10,10,20,40\n2,x,10,10,20,40\n").unwrap();
-    let err = tnt()
-        .arg("render")
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&bad)
-        .arg("--out")
-        .arg(dir.path().join("never"))
-        .assert()
-        .failure();
+    let err = render(&seq, &bad, &dir.path().join("never"), &[]).failure();
     let msg = String::from_utf8_lossy(&err.get_output().stderr).to_string();
     assert!(msg.contains("bad.txt:2"), "{msg}");
     assert!(!dir.path().join("never").exists(), "nothing half-written");
@@ -130,15 +124,7 @@ fn a_sequence_without_frames_is_drawn_on_a_canvas() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("frames");
     let trk = gt_as_tracker(&seq, dir.path());
-    tnt()
-        .arg("render")
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&trk)
-        .args(["--gt", "--frames", "second-half", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
+    render(&seq, &trk, &out, &["--gt", "--frames", "second-half"]).success();
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
