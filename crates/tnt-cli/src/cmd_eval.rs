@@ -47,6 +47,10 @@ pub struct EvalArgs {
     /// Also output per-alpha HOTA values (HOTA___5 .. HOTA___95) in JSON and CSV.
     #[arg(long)]
     pub per_alpha: bool,
+    /// Also write an SVG picture: HOTA, DetA and AssA against alpha and DetA against AssA, one
+    /// colour per tracker (combined over the sequences).
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<std::path::PathBuf>,
     /// Write the output to this file (atomically) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -116,6 +120,16 @@ pub fn run(a: EvalArgs) -> Result<()> {
         Format::Json => report::to_json(&results, a.per_alpha),
         Format::Csv => report::to_csv(&results, a.per_alpha),
     };
+    if let Some(p) = &a.plot {
+        let caption = format!(
+            "{} sequences of {}, frames: {}",
+            seqs.len(),
+            a.gt.display(),
+            a.frames.label()
+        );
+        tnt_mot::records::write_atomic(p, crate::plot::to_svg(&results, &caption).as_bytes())?;
+        eprintln!("wrote {}", p.display());
+    }
     match a.out {
         Some(p) => tnt_mot::records::write_atomic(&p, text.as_bytes())?,
         None => print!("{text}"),

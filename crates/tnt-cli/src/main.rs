@@ -13,6 +13,7 @@ mod cmd_synth;
 mod cmd_track;
 mod cmd_train;
 mod nn;
+mod plot;
 mod report;
 mod settings;
 

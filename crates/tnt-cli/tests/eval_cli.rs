@@ -107,6 +107,42 @@ fn table_csv_and_atomic_out_file() {
     assert!(lines.next().unwrap().starts_with("iou,PETS09-S2L1,"));
     assert!(lines.next().unwrap().starts_with("iou,COMBINED,"));
     assert_eq!(std::fs::read_dir(csv.parent().unwrap()).unwrap().count(), 1);
+
+    // --plot: one SVG with three curves (HOTA, DetA, AssA against alpha) and one point per tracker.
+    let sort = tracker_dir(
+        dir.path(),
+        "sort",
+        "PETS09-S2L1",
+        fixture_tracker("sort", "PETS09-S2L1"),
+    );
+    let svg = dir.path().join("plots/pets.svg");
+    eval(&seq, &t)
+        .arg("--tracker")
+        .arg(&sort)
+        .arg("--plot")
+        .arg(&svg)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"));
+    assert_eq!(text.matches("<circle").count(), 2);
+    // 3 curves per tracker plus the 7 HOTA iso-lines.
+    assert_eq!(text.matches("<polyline").count(), 3 * 2 + 7);
+    assert!(text.contains(">iou<") && text.contains(">sort<"));
+    // The legend carries each tracker's HOTA as `tnt eval` computes it.
+    let hota = json_of(&[
+        "eval",
+        "--gt",
+        seq.to_str().unwrap(),
+        "--tracker",
+        sort.to_str().unwrap(),
+    ])["combined"]["HOTA"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        text.contains(&format!("HOTA {:.2}", 100.0 * hota)),
+        "{hota}"
+    );
 }
 
 #[test]
