@@ -12,6 +12,8 @@ use tnt_geom::fundamental::symmetric_error;
 use tnt_geom::ransac::{ransac, Fundamental, Homography, RansacOptions};
 use tnt_geom::{apply, EstimateOptions, Mat3, Pt};
 
+use crate::cmd_bench::median;
+
 /// Arguments of `tnt bench features`.
 #[derive(Args, Debug)]
 #[command(after_help = "\
@@ -48,14 +50,6 @@ struct Acc {
     own: Vec<f64>,
     pooled: Vec<f64>,
     h_err: Vec<f64>,
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// Every fourth match held out; the rest fit.
@@ -132,6 +126,10 @@ pub fn run(a: BenchFeaturesArgs) -> Result<()> {
                 threshold: est.f_threshold * p.scale as f64,
                 ..Default::default()
             };
+            let hro = RansacOptions {
+                threshold: est.h_threshold * p.scale as f64,
+                ..Default::default()
+            };
             let mut fits = Vec::new();
             let mut held_all = (Vec::new(), Vec::new());
             for (i, m) in PointMatcher::ALL.iter().enumerate() {
@@ -159,10 +157,6 @@ pub fn run(a: BenchFeaturesArgs) -> Result<()> {
                     );
                 }
                 if let Some(t) = &truth {
-                    let hro = RansacOptions {
-                        threshold: est.h_threshold * p.scale as f64,
-                        ..Default::default()
-                    };
                     let k = f as usize - 2;
                     if let (Some(h), Some(tr)) = (
                         ransac::<Homography>(&pp, &qq, &hro),

@@ -118,7 +118,7 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
             .image_size()
             .ok()
             .map(|(w, h)| (w as f64, h as f64));
-        let local_steps = &steps[(first as usize - 1).min(steps.len())..];
+        let local_steps = tnt_track::pipeline::window_steps(&steps, first);
         let score = |motion: MotionMode, steps: &[tnt_geom::PairMotion]| {
             let c = tnt_track::TrackerConfig {
                 motion,
@@ -146,7 +146,7 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
                 .collect();
             let counts = score(
                 MotionMode::Homography,
-                &exact[(first as usize - 1).min(exact.len())..],
+                tnt_track::pipeline::window_steps(&exact, first),
             );
             totals[modes.len()] = totals[modes.len()].add(counts);
             any_truth = true;
@@ -458,7 +458,11 @@ pub struct BenchEvalArgs {
     pub frames: FrameSel,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The upper median of `v` (NaN when empty), as the benchmark programs report it.
+pub(crate) fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
@@ -471,7 +475,7 @@ fn time<F: FnMut() -> Result<()>>(repeat: usize, mut f: F) -> Result<(f64, f64)>
         t.push(s.elapsed().as_secs_f64());
     }
     let min = t.iter().copied().fold(f64::INFINITY, f64::min);
-    Ok((median(t), min))
+    Ok((median(&mut t), min))
 }
 
 /// Runs `tnt bench eval`.

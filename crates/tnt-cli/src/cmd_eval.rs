@@ -125,7 +125,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             "{} sequences of {}, frames: {}",
             seqs.len(),
             a.gt.display(),
-            a.frames.label()
+            a.frames
         );
         tnt_mot::records::write_atomic(p, crate::plot::to_svg(&results, &caption).as_bytes())?;
         eprintln!("wrote {}", p.display());

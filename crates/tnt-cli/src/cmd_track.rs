@@ -85,8 +85,7 @@ pub fn parse_motion(s: &str) -> std::result::Result<MotionMode, String> {
 /// names one.
 pub fn cost_for_model(cfg: &mut TrackerConfig, model: Option<&Path>, set: &[String]) {
     if let Some(m) = model {
-        let names_cost = |s: &String| s.split('=').next().is_some_and(|k| k.trim() == "cost");
-        if !set.iter().any(names_cost) {
+        if !crate::settings::overrides_name(set, "cost") {
             cfg.cost = if m.extension().is_some_and(|e| e == "toml") {
                 CostKind::Linear
             } else {

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use tnt_mot::metrics::{alphas, NUM_ALPHAS};
+use tnt_mot::metrics::{alphas, mean, NUM_ALPHAS};
 use tnt_mot::{Metrics, TrackerResult};
 
 const PANEL: f64 = 300.0;
@@ -142,7 +142,6 @@ pub fn to_svg(results: &[TrackerResult], caption: &str) -> String {
             100.0 * h
         );
     }
-    let mean = |v: &[f64; NUM_ALPHAS]| v.iter().sum::<f64>() / v.len() as f64;
     for (i, r) in results.iter().enumerate() {
         let (x, y) = (mean(&r.combined.hota.det_a), mean(&r.combined.hota.ass_a));
         let (cx, cy) = (ox + x * PANEL, oy + PANEL - y * PANEL);

@@ -35,7 +35,7 @@ pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> 
         let (k, v) = o
             .split_once('=')
             .ok_or_else(|| anyhow!("--set {o}: expected key=value"))?;
-        let k = k.trim().replace('-', "_");
+        let k = setting_name(k);
         if !table.contains_key(&k) {
             bail!("--set {o}: unknown setting `{k}` (known: {})", keys(&table));
         }
@@ -51,6 +51,19 @@ pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> 
         .try_into()
         .map_err(|e: toml::de::Error| anyhow!("invalid setting: {}", e.message()))?;
     Ok(cfg)
+}
+
+/// The setting a `--set` key names (trimmed, `-` read as `_`).
+pub fn setting_name(key: &str) -> String {
+    key.trim().replace('-', "_")
+}
+
+/// Whether the `--set` overrides name setting `name`.
+pub fn overrides_name(overrides: &[String], name: &str) -> bool {
+    overrides
+        .iter()
+        .filter_map(|o| o.split_once('='))
+        .any(|(k, _)| setting_name(k) == name)
 }
 
 fn keys(t: &toml::Table) -> String {

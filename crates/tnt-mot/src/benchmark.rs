@@ -171,16 +171,6 @@ impl FrameSel {
         }
     }
 
-    /// The selection as written on the command line (`all`, `first-half`, `second-half`, `A..=B`).
-    pub fn label(self) -> String {
-        match self {
-            FrameSel::All => "all".into(),
-            FrameSel::FirstHalf => "first-half".into(),
-            FrameSel::SecondHalf => "second-half".into(),
-            FrameSel::Range(a, b) => format!("{a}..={b}"),
-        }
-    }
-
     /// The inclusive 1-based frame range for a sequence of `len` frames.
     pub fn resolve(self, len: u32) -> Result<(u32, u32)> {
         let h = len / 2;

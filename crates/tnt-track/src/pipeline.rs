@@ -221,7 +221,7 @@ pub fn tracklet_stage(
 
 /// The image-based steps of a window starting at frame `first` of a sequence whose steps are
 /// `steps` (`steps[k]`: frame `k + 1` to `k + 2`), renumbered like the window's frames.
-pub(crate) fn window_steps(steps: &[PairMotion], first: u32) -> &[PairMotion] {
+pub fn window_steps(steps: &[PairMotion], first: u32) -> &[PairMotion] {
     &steps[(first.saturating_sub(1) as usize).min(steps.len())..]
 }
 

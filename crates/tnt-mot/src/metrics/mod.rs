@@ -48,7 +48,8 @@ pub struct Metrics {
     pub count: Count,
 }
 
-fn mean(a: &[f64]) -> f64 {
+/// The mean over alphas: how the HOTA family's per-alpha arrays are reported as one number.
+pub fn mean(a: &[f64]) -> f64 {
     a.iter().sum::<f64>() / a.len() as f64
 }
 
