@@ -150,17 +150,12 @@ fn tracker_file(tracker: &Path, seq: &SeqDir) -> PathBuf {
     }
 }
 
-/// Where the frames go.
-enum Sink {
-    Frames {
-        tmp: PathBuf,
-        out: PathBuf,
-    },
-    Video {
-        child: std::process::Child,
-        tmp: PathBuf,
-        out: PathBuf,
-    },
+/// Where the frames go: JPEG files in the folder `tmp`, or into `ffmpeg` writing the file `tmp`;
+/// `tmp` becomes `out` once everything is written.
+struct Sink {
+    tmp: PathBuf,
+    out: PathBuf,
+    ffmpeg: Option<std::process::Child>,
 }
 
 fn is_video(p: &Path) -> bool {
@@ -197,10 +192,10 @@ fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
                     out.display()
                 )
             })?;
-        return Ok(Sink::Video {
-            child,
+        return Ok(Sink {
             tmp,
             out: out.to_path_buf(),
+            ffmpeg: Some(child),
         });
     }
     if out.exists() {
@@ -210,9 +205,10 @@ fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
         );
     }
     std::fs::create_dir_all(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    Ok(Sink::Frames {
+    Ok(Sink {
         tmp,
         out: out.to_path_buf(),
+        ffmpeg: None,
     })
 }
 
@@ -311,13 +307,14 @@ pub fn run(a: RenderArgs) -> Result<()> {
         u64::from(last + 1 - first),
         "{bar:30} {pos}/{len} frames drawn {per_sec} {eta}",
     );
-    let frames: Vec<u32> = (first..=last).collect();
     let result = (|| -> Result<()> {
-        for chunk in frames.chunks(32) {
+        for start in (first..=last).step_by(32) {
+            let chunk: Vec<u32> = (start..=last.min(start + 31)).collect();
             let canvases: Vec<Canvas> =
                 chunk.par_iter().map(|&f| draw(f)).collect::<Result<_>>()?;
-            match &mut sink {
-                Sink::Frames { tmp, .. } => {
+            match &mut sink.ffmpeg {
+                None => {
+                    let tmp = &sink.tmp;
                     chunk
                         .par_iter()
                         .zip(&canvases)
@@ -334,7 +331,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
                             Ok(())
                         })?;
                 }
-                Sink::Video { child, .. } => {
+                Some(child) => {
                     let stdin = child.stdin.as_mut().context("ffmpeg's input closed")?;
                     for c in &canvases {
                         stdin
@@ -348,48 +345,39 @@ pub fn run(a: RenderArgs) -> Result<()> {
         Ok(())
     })();
     bar.finish_and_clear();
-    match sink {
-        Sink::Frames { tmp, out } => {
-            if let Err(e) = result {
-                let _ = std::fs::remove_dir_all(&tmp);
-                return Err(e);
-            }
-            std::fs::rename(&tmp, &out)
-                .with_context(|| format!("moving {} to {}", tmp.display(), out.display()))?;
-            eprintln!(
-                "wrote {} frames ({}-{}) to {}",
-                frames.len(),
-                first,
-                last,
-                out.display()
-            );
-        }
-        Sink::Video {
-            mut child,
-            tmp,
-            out,
-        } => {
+    let Sink { tmp, out, ffmpeg } = sink;
+    let result = match ffmpeg {
+        Some(mut child) => {
             drop(child.stdin.take());
-            let status = child.wait().context("waiting for ffmpeg")?;
-            if let Err(e) = result {
-                let _ = std::fs::remove_file(&tmp);
-                return Err(e);
-            }
-            if !status.success() {
-                let _ = std::fs::remove_file(&tmp);
-                bail!("ffmpeg failed ({status}) writing {}", out.display());
-            }
-            std::fs::rename(&tmp, &out)
-                .with_context(|| format!("moving {} to {}", tmp.display(), out.display()))?;
-            eprintln!(
-                "wrote {} ({} frames, {}-{})",
-                out.display(),
-                frames.len(),
-                first,
-                last
-            );
+            let status = child.wait().context("waiting for ffmpeg");
+            result.and(status.and_then(|s| {
+                if s.success() {
+                    Ok(())
+                } else {
+                    Err(anyhow::anyhow!(
+                        "ffmpeg failed ({s}) writing {}",
+                        out.display()
+                    ))
+                }
+            }))
         }
+        None => result,
+    };
+    if let Err(e) = result {
+        let _ = if tmp.is_dir() {
+            std::fs::remove_dir_all(&tmp)
+        } else {
+            std::fs::remove_file(&tmp)
+        };
+        return Err(e);
     }
+    std::fs::rename(&tmp, &out)
+        .with_context(|| format!("moving {} to {}", tmp.display(), out.display()))?;
+    eprintln!(
+        "wrote {} frames ({first}-{last}) to {}",
+        last + 1 - first,
+        out.display()
+    );
     Ok(())
 }
 

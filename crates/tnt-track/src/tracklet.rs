@@ -102,29 +102,26 @@ pub fn associate(
     out
 }
 
-/// Drops matches whose IoU is below `cfg.iou_sure` while another pairing of the same track or
+/// Drops the matches whose IoU is below `cfg.iou_sure` while another pairing of the same track or
 /// detection reaches `cfg.contest_iou` (a weak match in a crowd ends the tracklet instead).
 fn drop_contested(
-    matches: Vec<(usize, usize)>,
+    matches: &mut Vec<(usize, usize)>,
     scores: &[f64],
     nc: usize,
     cfg: &TrackerConfig,
-) -> Vec<(usize, usize)> {
+) {
     if cfg.iou_sure <= cfg.iou_thresh || nc == 0 {
-        return matches;
+        return;
     }
     let nr = scores.len() / nc;
-    matches
-        .into_iter()
-        .filter(|&(r, c)| {
-            if scores[r * nc + c] >= cfg.iou_sure {
-                return true;
-            }
-            let row = (0..nc).filter(|&j| j != c).map(|j| scores[r * nc + j]);
-            let col = (0..nr).filter(|&i| i != r).map(|i| scores[i * nc + c]);
-            row.chain(col).all(|v| v < cfg.contest_iou)
-        })
-        .collect()
+    matches.retain(|&(r, c)| {
+        if scores[r * nc + c] >= cfg.iou_sure {
+            return true;
+        }
+        let row = (0..nc).filter(|&j| j != c).map(|j| scores[r * nc + j]);
+        let col = (0..nr).filter(|&i| i != r).map(|i| scores[i * nc + c]);
+        row.chain(col).all(|v| v < cfg.contest_iou)
+    });
 }
 
 /// Appearance lookup for association: cosine similarity of two detections' embeddings, if any.
@@ -174,14 +171,14 @@ pub fn generate(
                 scores.push(s);
             }
         }
-        let matches = associate(
+        let mut matches = associate(
             &scores,
             active.len(),
             cur.len(),
             cfg.iou_thresh,
             cfg.matcher,
         );
-        let matches = drop_contested(matches, &scores, cur.len(), cfg);
+        drop_contested(&mut matches, &scores, cur.len(), cfg);
         let mut taken = vec![false; cur.len()];
         let mut next = Vec::with_capacity(cur.len());
         // The detection each active tracklet continues with, if any.
