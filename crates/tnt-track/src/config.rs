@@ -152,6 +152,9 @@ pub struct TrackerConfig {
     pub smooth: usize,
     /// Drop output trajectories with fewer boxes than this.
     pub min_track_len: usize,
+    /// Frames to extend every trajectory beyond its first and last box, at constant velocity
+    /// (MOT17 ground truth goes on through occlusions; 2 tuned on the MOT17 first halves; 0 = off).
+    pub extend: u32,
     /// Noise on interpolated gap rows of TrackletNet windows (the original adds it; 0 = deterministic).
     pub gap_noise: bool,
     /// Seed for everything random.
@@ -218,6 +221,7 @@ impl Default for TrackerConfig {
             max_interp_gap: 1000,
             smooth: 2,
             min_track_len: 1,
+            extend: 2,
             gap_noise: false,
             seed: 0,
             batch_size: 1024,

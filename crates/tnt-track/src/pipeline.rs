@@ -293,7 +293,7 @@ pub fn track(
     let t3 = Instant::now();
     let (clusters, cstats) = join(work, &graph, &costs, cfg);
     let t4 = Instant::now();
-    let mut records = crate::trajectory::trajectories(work, &clusters, cfg, shift);
+    let mut records = crate::trajectory::trajectories(work, &clusters, cfg, shift, len);
     if !path.is_identity() {
         for r in &mut records {
             r.bbox = path.to_image(r.frame - shift, &r.bbox);

@@ -1,17 +1,20 @@
 //! Trajectories out (reference section 10): clusters become identities; member boxes are joined,
-//! gaps interpolated linearly, optionally smoothed, and written as MOTChallenge records.
+//! gaps interpolated linearly, optionally smoothed, extended a few frames at both ends, and written
+//! as MOTChallenge records.
 
 use tnt_mot::{BBox, TrackRecord};
 
 use crate::config::TrackerConfig;
 use crate::tracklet::Tracklet;
 
-/// Builds output records from clusters. Frames are in the tracking run's numbering, shifted by `frame_offset`.
+/// Builds output records from clusters of a run over frames `1..=len`. Frames are in the run's
+/// numbering, shifted by `frame_offset`.
 pub fn trajectories(
     tr: &[Tracklet],
     clusters: &[Vec<usize>],
     cfg: &TrackerConfig,
     frame_offset: u32,
+    len: u32,
 ) -> Vec<TrackRecord> {
     let mut out = Vec::new();
     let mut id = 0i64;
@@ -38,18 +41,72 @@ pub fn trajectories(
             smooth(&mut boxes, cfg.smooth);
         }
         id += 1;
-        for (k, b) in boxes.iter().enumerate() {
-            if let Some((bbox, score)) = b {
-                out.push(TrackRecord {
-                    frame: start + k as u32 + frame_offset,
-                    id,
-                    bbox: *bbox,
-                    score: *score,
-                });
-            }
+        let before = extrapolate(
+            &boxes,
+            cfg.gate_fit_frames,
+            start.saturating_sub(1).min(cfg.extend) as usize,
+            false,
+        );
+        let after = extrapolate(
+            &boxes,
+            cfg.gate_fit_frames,
+            len.saturating_sub(end).min(cfg.extend) as usize,
+            true,
+        );
+        let frames = (start - before.len() as u32..)
+            .zip(before.iter().rev())
+            .chain(
+                (start..)
+                    .zip(boxes.iter())
+                    .filter_map(|(f, b)| Some((f, b.as_ref()?))),
+            )
+            .chain((end + 1..).zip(after.iter()));
+        for (f, &(bbox, score)) in frames {
+            out.push(TrackRecord {
+                frame: f + frame_offset,
+                id,
+                bbox,
+                score,
+            });
         }
     }
     out
+}
+
+/// Boxes for the `steps` frames after the last present entry of `boxes` (`forward`) or before the
+/// first one (nearest first), moving at the constant velocity between the end box and the box up
+/// to `fit` frames inside; size and score are held. None when fewer than two boxes are present
+/// within those frames.
+pub fn extrapolate(
+    boxes: &[Option<(BBox, f64)>],
+    fit: usize,
+    steps: usize,
+    forward: bool,
+) -> Vec<(BBox, f64)> {
+    let present: Vec<usize> = (0..boxes.len()).filter(|&k| boxes[k].is_some()).collect();
+    let (Some(&first), Some(&last)) = (present.first(), present.last()) else {
+        return Vec::new();
+    };
+    let (edge, inner) = if forward {
+        let lo = last.saturating_sub(fit.max(2) - 1);
+        (last, present.iter().copied().find(|&k| k >= lo))
+    } else {
+        let hi = first + fit.max(2) - 1;
+        (first, present.iter().rev().copied().find(|&k| k <= hi))
+    };
+    let Some(inner) = inner.filter(|&k| k != edge) else {
+        return Vec::new();
+    };
+    let (e, score) = boxes[edge].expect("present");
+    let i = boxes[inner].expect("present").0;
+    let span = edge as f64 - inner as f64;
+    let (vx, vy) = ((e.x - i.x) / span, (e.y - i.y) / span);
+    (1..=steps)
+        .map(|s| {
+            let d = if forward { s as f64 } else { -(s as f64) };
+            (BBox::new(e.x + vx * d, e.y + vy * d, e.w, e.h), score)
+        })
+        .collect()
 }
 
 /// Fills runs of missing frames no longer than `max_gap` by linear interpolation of corners and score.
@@ -138,7 +195,8 @@ mod tests {
         };
         let tr = vec![t(1, 3, 0.0), t(6, 2, 5.0), t(1, 2, 100.0)];
         let cfg = TrackerConfig::default();
-        let recs = trajectories(&tr, &[vec![0, 1], vec![2]], &cfg, 10);
+        let cfg = TrackerConfig { extend: 0, ..cfg };
+        let recs = trajectories(&tr, &[vec![0, 1], vec![2]], &cfg, 10, 20);
         let ids: Vec<(u32, i64)> = recs.iter().map(|r| (r.frame, r.id)).collect();
         assert_eq!(
             ids,
@@ -154,5 +212,50 @@ mod tests {
                 (12, 2)
             ]
         );
+    }
+
+    #[test]
+    fn ends_are_extended_at_constant_velocity_within_the_run() {
+        // One object moving +2 px per frame over frames 2..=6 of a 7-frame run.
+        let t = Tracklet {
+            start: 2,
+            boxes: (0..5)
+                .map(|i| BBox::new(10.0 + 2.0 * i as f64, 5.0, 10.0, 20.0))
+                .collect(),
+            scores: vec![0.9; 5],
+            sources: vec![0; 5],
+        };
+        let cfg = TrackerConfig {
+            extend: 2,
+            smooth: 0,
+            ..TrackerConfig::default()
+        };
+        let recs = trajectories(&[t], &[vec![0]], &cfg, 0, 7);
+        let got: Vec<(u32, f64)> = recs.iter().map(|r| (r.frame, r.bbox.x)).collect();
+        // One frame is left before (frame 1) and one after (frame 7): the run's bounds clip both.
+        assert_eq!(
+            got,
+            vec![
+                (1, 8.0),
+                (2, 10.0),
+                (3, 12.0),
+                (4, 14.0),
+                (5, 16.0),
+                (6, 18.0),
+                (7, 20.0)
+            ]
+        );
+        assert!(recs.iter().all(|r| r.bbox.w == 10.0 && r.bbox.h == 20.0));
+        // Extension of a lone box: nothing to take a velocity from.
+        let one = vec![Some((BBox::new(0.0, 0.0, 1.0, 1.0), 1.0))];
+        assert!(extrapolate(&one, 10, 3, true).is_empty());
+        let mut gap = vec![None; 6];
+        gap[1] = Some((BBox::new(0.0, 0.0, 1.0, 1.0), 1.0));
+        gap[4] = Some((BBox::new(3.0, 6.0, 1.0, 1.0), 0.5));
+        let fwd = extrapolate(&gap, 10, 2, true);
+        assert_eq!(fwd[0].0, BBox::new(4.0, 8.0, 1.0, 1.0));
+        assert_eq!(fwd[1], (BBox::new(5.0, 10.0, 1.0, 1.0), 0.5));
+        let back = extrapolate(&gap, 10, 1, false);
+        assert_eq!(back[0], (BBox::new(-1.0, -2.0, 1.0, 1.0), 1.0));
     }
 }
