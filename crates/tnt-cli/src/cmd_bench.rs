@@ -408,7 +408,7 @@ fn bench_track(a: BenchTrackArgs) -> Result<()> {
         stage = [0.0; 4];
         frames = 0;
         edges = 0;
-        for (_, st) in &res {
+        for st in res.iter().map(|r| &r.stats) {
             stage[0] += st.t_tracklets;
             stage[1] += st.t_graph;
             stage[2] += st.t_costs;

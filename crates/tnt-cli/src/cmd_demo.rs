@@ -68,7 +68,11 @@ pub fn run(a: DemoArgs) -> Result<()> {
         sets.extend(extra);
         let cfg = settings::load(None, &sets)?;
         let scorer = cmd_track::scorer(&cfg, None)?;
-        let (recs, stats) = cmd_track::track_sequence(
+        let tnt_track::TrackOutput {
+            records: recs,
+            stats,
+            ..
+        } = cmd_track::track_sequence(
             &seq,
             std::path::Path::new("det/det.txt"),
             FrameSel::All,

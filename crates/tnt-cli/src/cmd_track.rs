@@ -55,6 +55,11 @@ pub struct TrackArgs {
     /// Score the output against gt/gt.txt right after tracking (same frames).
     #[arg(long)]
     pub eval: bool,
+    /// Also write each sequence's tracklet graph to DIR/<SEQ>.txt, for analysis: one line per
+    /// tracklet box (`T tracklet frame x y w h`), per edge (`E tracklet tracklet cost`) and per
+    /// trajectory (`C trajectory tracklets...`, the chosen links).
+    #[arg(long, value_name = "DIR")]
+    pub graph: Option<PathBuf>,
     /// Print every setting with its default as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
@@ -144,7 +149,7 @@ pub fn track_sequence(
     scorer: &dyn EdgeScorer,
     app: AppearanceUse,
     camera_cache: Option<&Path>,
-) -> Result<(Vec<tnt_mot::TrackRecord>, RunStats)> {
+) -> Result<tnt_track::TrackOutput> {
     let len = seq.info.seq_length;
     let (first, last) = frames.resolve(len)?;
     let det_path = seq.dir.join(det);
@@ -171,7 +176,7 @@ pub fn track_sequence(
         None => None,
     };
     let camera = crate::camera::sequence_motion(seq, &dets, cfg.motion, camera_cache)?;
-    let out = tnt_track::track(
+    tnt_track::track(
         &tnt_track::Sequence {
             detections: &dets,
             first,
@@ -185,8 +190,7 @@ pub fn track_sequence(
         &motion,
         app.map(|(_, m)| m),
     )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))?;
-    Ok((out.records, out.stats))
+    .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))
 }
 
 /// Runs `tnt track`.
@@ -222,7 +226,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
     let results: Vec<Result<(String, RunStats)>> = seqs
         .par_iter()
         .map(|s| {
-            let (recs, stats) = track_sequence(
+            let res = track_sequence(
                 s,
                 &a.det,
                 a.frames,
@@ -232,9 +236,15 @@ pub fn run(a: TrackArgs) -> Result<()> {
                 camera_cache.as_deref(),
             )?;
             let path = out.join(format!("{}.txt", s.name()));
-            tnt_mot::records::write_tracks(&path, &recs)?;
+            tnt_mot::records::write_tracks(&path, &res.records)?;
+            if let Some(dir) = &a.graph {
+                let shift = a.frames.resolve(s.info.seq_length)?.0 - 1;
+                let path = dir.join(format!("{}.txt", s.name()));
+                tnt_mot::records::write_atomic(&path, res.graph_text(shift).as_bytes())
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
             bar.inc(1);
-            Ok((s.name().to_string(), stats))
+            Ok((s.name().to_string(), res.stats))
         })
         .collect();
     bar.finish_and_clear();

@@ -98,6 +98,48 @@ fn write_seq(dir: &Path, len: u32, det: &str) -> PathBuf {
 }
 
 #[test]
+fn graph_output_holds_the_tracklets_their_edge_and_the_chosen_link() {
+    // One object, unseen in frames 15..=24 (original numbering; frames 9..=40 are tracked).
+    let dir = tempfile::tempdir().unwrap();
+    let mut det = String::new();
+    for f in (1..=40).filter(|f| !(15..25).contains(f)) {
+        det.push_str(&format!("{f},-1,{},100,20,40,0.9\n", 10 + 2 * f));
+    }
+    let s = write_seq(dir.path(), 40, &det);
+    let (out, graph) = (dir.path().join("o"), dir.path().join("g"));
+    track(&s, &out)
+        .args(["--frames", "9..40", "--graph"])
+        .arg(&graph)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(graph.join("SEQ.txt")).unwrap();
+    let lines = |tag: &str| -> Vec<Vec<String>> {
+        text.lines()
+            .filter(|l| l.split(' ').next() == Some(tag))
+            .map(|l| l.split(' ').skip(1).map(str::to_string).collect())
+            .collect()
+    };
+    let frames: Vec<(String, u32)> = lines("T")
+        .iter()
+        .map(|t| (t[0].clone(), t[1].parse().unwrap()))
+        .collect();
+    let expected: Vec<(String, u32)> = (9..=14)
+        .map(|f| ("0".to_string(), f))
+        .chain((25..=40).map(|f| ("1".to_string(), f)))
+        .collect();
+    assert_eq!(frames, expected, "boxes in the original frame numbering");
+    let edges = lines("E");
+    assert_eq!(edges.len(), 1, "{text}");
+    assert_eq!((edges[0][0].as_str(), edges[0][1].as_str()), ("0", "1"));
+    assert!(edges[0][2].parse::<f64>().unwrap() < 0.0, "a likely link");
+    assert_eq!(
+        lines("C"),
+        vec![vec!["0", "0", "1"]],
+        "one trajectory of both"
+    );
+}
+
+#[test]
 fn edge_cases_end_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     // Empty detection file.

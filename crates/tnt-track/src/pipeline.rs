@@ -96,8 +96,42 @@ pub struct TrackOutput {
     pub records: Vec<TrackRecord>,
     /// The tracklets (frames renumbered from 1 at `first`).
     pub tracklets: Vec<Tracklet>,
+    /// The tracklet graph's edges (indices into `tracklets`).
+    pub edges: Vec<(usize, usize)>,
+    /// The cost of every edge, in the order of `edges`.
+    pub costs: Vec<f64>,
+    /// The tracklets of every trajectory, in the order the trajectories were built.
+    pub clusters: Vec<Vec<usize>>,
     /// Sizes and timings.
     pub stats: RunStats,
+}
+
+impl TrackOutput {
+    /// The tracklet graph as text, frames shifted by `shift` back to the sequence's numbering:
+    /// `T tracklet frame x y w h` per tracklet box, `E tracklet tracklet cost` per edge and
+    /// `C trajectory tracklet...` per trajectory (the chosen links), after a `#` header line.
+    pub fn graph_text(&self, shift: u32) -> String {
+        use std::fmt::Write as _;
+        let mut o = String::from(
+            "# tnt tracklet graph: T tracklet frame x y w h | E tracklet tracklet cost | C trajectory tracklets\n",
+        );
+        for (k, t) in self.tracklets.iter().enumerate() {
+            for (f, b) in (t.start + shift..).zip(&t.boxes) {
+                let _ = writeln!(o, "T {k} {f} {:.2} {:.2} {:.2} {:.2}", b.x, b.y, b.w, b.h);
+            }
+        }
+        for (&(i, j), c) in self.edges.iter().zip(&self.costs) {
+            let _ = writeln!(o, "E {i} {j} {c:.6}");
+        }
+        for (k, c) in self.clusters.iter().enumerate() {
+            let _ = write!(o, "C {k}");
+            for t in c {
+                let _ = write!(o, " {t}");
+            }
+            o.push('\n');
+        }
+        o
+    }
 }
 
 /// Detections of frames `first..=last`, renumbered so that `first` becomes frame 1, with each one's
@@ -308,6 +342,9 @@ pub fn track(
     Ok(TrackOutput {
         records,
         tracklets,
+        edges: graph.edges,
+        costs,
+        clusters,
         stats,
     })
 }
