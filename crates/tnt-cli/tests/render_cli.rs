@@ -110,7 +110,9 @@ fn boxes_are_drawn_on_the_frames_and_the_rest_is_left_alone() {
         .is_ok_and(|o| o.status.success());
     if have_ffmpeg {
         assert!(run.status.success());
-        assert!(std::fs::metadata(&video).unwrap().len() > 1000);
+        let bytes = std::fs::read(&video).unwrap();
+        assert!(bytes.len() > 1000);
+        assert_eq!(&bytes[4..8], b"ftyp", "an MP4 container");
     } else {
         assert!(!run.status.success());
         assert!(String::from_utf8_lossy(&run.stderr).contains("install ffmpeg"));
