@@ -155,6 +155,16 @@ pub struct TrackerConfig {
     /// Frames to extend every trajectory beyond its first and last box, at constant velocity
     /// (MOT17 ground truth goes on through occlusions; 2 tuned on the MOT17 first halves; 0 = off).
     pub extend: u32,
+    /// Longest gap (frames) over which a static camera's trajectories of a person standing still
+    /// while hidden are reunited after the linking (beyond `max_gap`; <= `max_gap` disables it;
+    /// 450 tuned on the MOT17 first halves; module `reunite`).
+    pub reunite_gap: u32,
+    /// Largest distance between the two ends' centres, in box heights, for `reunite_gap`.
+    pub reunite_dist: f64,
+    /// Largest speed at both ends, in box heights per frame, for `reunite_gap` (standing).
+    pub reunite_speed: f64,
+    /// Margin, in box widths, that both ends keep from the image's left and right sides.
+    pub reunite_border: f64,
     /// Noise on interpolated gap rows of TrackletNet windows (the original adds it; 0 = deterministic).
     pub gap_noise: bool,
     /// Seed for everything random.
@@ -222,6 +232,10 @@ impl Default for TrackerConfig {
             smooth: 2,
             min_track_len: 1,
             extend: 2,
+            reunite_gap: 450,
+            reunite_dist: 0.4,
+            reunite_speed: 0.02,
+            reunite_border: 0.5,
             gap_noise: false,
             seed: 0,
             batch_size: 1024,

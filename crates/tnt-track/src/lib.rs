@@ -2,7 +2,8 @@
 //!
 //! detections → [`tracklet`] (frame-to-frame links behind a [`motion::MotionModel`]) → [`graph`]
 //! (neighbours and conflicts) → [`cost`] (one cost per edge, computed up front) → [`cluster`]
-//! (least-cost one-to-one links, or the five-move greedy search) → [`trajectory`] (interpolation, MOTChallenge records).
+//! (least-cost one-to-one links, or the five-move greedy search) → [`reunite`] (people who stood still
+//! while hidden) → [`trajectory`] (interpolation, MOTChallenge records).
 #![warn(missing_docs)]
 
 pub mod appearance;
@@ -19,6 +20,7 @@ pub mod linear;
 pub mod links;
 pub mod motion;
 pub mod pipeline;
+pub mod reunite;
 pub use tnt_mot::rng;
 pub mod synthetic;
 pub mod tracklet;

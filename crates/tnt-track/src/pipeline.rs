@@ -10,7 +10,7 @@ use crate::appearance::{
 };
 use crate::camera::{camera_moves, stabilised_path, CameraModel, MotionMode};
 use crate::cluster::{join, ClusterStats};
-use crate::config::{AppStack, TrackerConfig};
+use crate::config::{AppStack, Linking, TrackerConfig};
 use crate::cost::EdgeScorer;
 use crate::detections::prepare;
 use crate::egomotion::{CameraPath, Compensated, EgoOptions};
@@ -325,7 +325,11 @@ pub fn track(
         costs.iter_mut().for_each(|c| *c += cfg.edge_offset);
     }
     let t3 = Instant::now();
-    let (clusters, cstats) = join(work, &graph, &costs, cfg);
+    let (mut clusters, cstats) = join(work, &graph, &costs, cfg);
+    if path.is_identity() && cfg.linking != Linking::None {
+        let image = seq.image.unwrap_or(ASSUMED_IMAGE);
+        clusters = crate::reunite::reunite(work, clusters, image, cfg);
+    }
     let t4 = Instant::now();
     let mut records = crate::trajectory::trajectories(work, &clusters, cfg, shift, len);
     if !path.is_identity() {

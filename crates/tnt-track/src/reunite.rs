@@ -1,0 +1,220 @@
+//! Reuniting trajectories of people who stood still while hidden. After the linking, a trajectory
+//! that ends and another that starts longer than `max_gap` frames later (up to `reunite_gap`) at
+//! nearly the same place, with nearly the same height, both standing (slower than
+//! `reunite_speed` box heights per frame at those ends) and both clear of the image's sides, become
+//! one. Nearest pairs are joined first, each end and each start once. The graph's window cannot
+//! see these gaps, and a person waiting behind others for seconds is common in crowds (MOT17-04).
+
+use tnt_mot::BBox;
+
+use crate::config::TrackerConfig;
+use crate::tracklet::Tracklet;
+
+/// Largest |ln| ratio of the two heights.
+pub const HEIGHT_TOLERANCE: f64 = 0.2;
+
+/// Frames at each end over which the speed is measured.
+const SPEED_FRAMES: usize = 10;
+
+/// One trajectory's two ends.
+struct Ends {
+    start: u32,
+    first: BBox,
+    first_speed: f64,
+    end: u32,
+    last: BBox,
+    last_speed: f64,
+}
+
+/// Centre speed over the first (`head`) or last [`SPEED_FRAMES`] boxes, in box heights per frame.
+fn speed(t: &Tracklet, head: bool) -> f64 {
+    let n = t.len().min(SPEED_FRAMES);
+    if n < 2 {
+        return 0.0;
+    }
+    let (a, b) = if head {
+        (t.boxes[0], t.boxes[n - 1])
+    } else {
+        (t.boxes[t.len() - n], t.boxes[t.len() - 1])
+    };
+    let dx = (b.x + b.w / 2.0) - (a.x + a.w / 2.0);
+    let dy = (b.y + b.h / 2.0) - (a.y + a.h / 2.0);
+    (dx * dx + dy * dy).sqrt() / (n - 1) as f64 / b.h.max(1e-9)
+}
+
+/// Whether `b` keeps `margin` box widths from the left and right sides and lies inside the top and
+/// bottom of an image of size `image`.
+fn clear_of_sides(b: &BBox, image: (f64, f64), margin: f64) -> bool {
+    b.x > margin * b.w && b.x2() < image.0 - margin * b.w && b.y > 0.0 && b.y2() < image.1
+}
+
+/// Joins the `clusters` of `tr` (see the module docs) for a static camera; `image` is the frame
+/// size. Returns the clusters, each joined pair merged in time order. Does nothing when
+/// `cfg.reunite_gap <= cfg.max_gap`.
+pub fn reunite(
+    tr: &[Tracklet],
+    clusters: Vec<Vec<usize>>,
+    image: (f64, f64),
+    cfg: &TrackerConfig,
+) -> Vec<Vec<usize>> {
+    let (lo, hi) = (cfg.max_gap, cfg.reunite_gap);
+    if hi <= lo || clusters.len() < 2 {
+        return clusters;
+    }
+    let ends: Vec<Ends> = clusters
+        .iter()
+        .map(|c| {
+            let f = c.iter().copied().min_by_key(|&m| tr[m].start);
+            let l = c.iter().copied().max_by_key(|&m| tr[m].end());
+            let (f, l) = (&tr[f.expect("non-empty")], &tr[l.expect("non-empty")]);
+            Ends {
+                start: f.start,
+                first: f.boxes[0],
+                first_speed: speed(f, true),
+                end: l.end(),
+                last: l.boxes[l.len() - 1],
+                last_speed: speed(l, false),
+            }
+        })
+        .collect();
+    // Starts sorted by frame, so each end looks only at the starts inside its window.
+    let mut by_start: Vec<usize> = (0..ends.len()).collect();
+    by_start.sort_by_key(|&k| (ends[k].start, k));
+    let starts: Vec<u32> = by_start.iter().map(|&k| ends[k].start).collect();
+    let standing = |speed: f64, b: &BBox| {
+        speed < cfg.reunite_speed && clear_of_sides(b, image, cfg.reunite_border)
+    };
+    let centre = |b: &BBox| (b.x + b.w / 2.0, b.y + b.h / 2.0);
+    let mut cand = Vec::new();
+    for (i, x) in ends.iter().enumerate() {
+        if !standing(x.last_speed, &x.last) {
+            continue;
+        }
+        let from = starts.partition_point(|&s| s < x.end + lo);
+        let to = starts.partition_point(|&s| s <= x.end + hi);
+        for &j in &by_start[from..to] {
+            let y = &ends[j];
+            if !standing(y.first_speed, &y.first) {
+                continue;
+            }
+            let (p, q) = (centre(&x.last), centre(&y.first));
+            let d = (p.0 - q.0).hypot(p.1 - q.1) / x.last.h;
+            if d < cfg.reunite_dist && (y.first.h / x.last.h).ln().abs() < HEIGHT_TOLERANCE {
+                cand.push((d, i, j));
+            }
+        }
+    }
+    cand.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let n = clusters.len();
+    let mut next = vec![None; n];
+    let mut has_prev = vec![false; n];
+    for &(_, i, j) in &cand {
+        // A start lies after its end, so following `next` never returns: no cycles.
+        if next[i].is_none() && !has_prev[j] {
+            next[i] = Some(j);
+            has_prev[j] = true;
+        }
+    }
+    let mut clusters: Vec<Option<Vec<usize>>> = clusters.into_iter().map(Some).collect();
+    let mut out = Vec::with_capacity(n);
+    for s in (0..n).filter(|&s| !has_prev[s]) {
+        let mut merged = Vec::new();
+        let mut k = Some(s);
+        while let Some(c) = k {
+            merged.extend(clusters[c].take().expect("each cluster once"));
+            k = next[c];
+        }
+        out.push(merged);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tracklet from `start` of `n` boxes moving `v` px per frame in x.
+    fn t(start: u32, n: usize, x: f64, v: f64) -> Tracklet {
+        Tracklet {
+            start,
+            boxes: (0..n)
+                .map(|i| BBox::new(x + v * i as f64, 200.0, 40.0, 100.0))
+                .collect(),
+            scores: vec![1.0; n],
+            sources: vec![0; n],
+        }
+    }
+
+    const IMAGE: (f64, f64) = (1920.0, 1080.0);
+
+    fn run(tr: &[Tracklet]) -> Vec<Vec<usize>> {
+        let cfg = TrackerConfig::default();
+        let mut c = reunite(tr, (0..tr.len()).map(|k| vec![k]).collect(), IMAGE, &cfg);
+        c.iter_mut().for_each(|m| m.sort_unstable());
+        c.sort();
+        c
+    }
+
+    #[test]
+    fn a_person_standing_while_hidden_is_one_trajectory_again() {
+        // Hidden for 200 frames, back 10 px away: joined.
+        let tr = vec![t(1, 30, 500.0, 0.0), t(231, 30, 510.0, 0.0)];
+        assert_eq!(run(&tr), vec![vec![0, 1]]);
+    }
+
+    #[test]
+    fn walkers_far_ends_short_or_long_gaps_and_the_sides_are_left_alone() {
+        let cfg = TrackerConfig::default();
+        // Walking 4 px per frame (0.04 heights per frame) into hiding.
+        let walk = vec![t(1, 30, 500.0, 4.0), t(231, 30, 616.0, 0.0)];
+        assert_eq!(run(&walk), vec![vec![0], vec![1]]);
+        // Back a box height away.
+        let far = vec![t(1, 30, 500.0, 0.0), t(231, 30, 600.0, 0.0)];
+        assert_eq!(run(&far), vec![vec![0], vec![1]]);
+        // A gap the linking's window covers, and one beyond `reunite_gap`.
+        let short = vec![
+            t(1, 30, 500.0, 0.0),
+            t(30 + cfg.max_gap - 1, 30, 500.0, 0.0),
+        ];
+        assert_eq!(run(&short), vec![vec![0], vec![1]]);
+        let long = vec![
+            t(1, 30, 500.0, 0.0),
+            t(31 + cfg.reunite_gap, 30, 500.0, 0.0),
+        ];
+        assert_eq!(run(&long), vec![vec![0], vec![1]]);
+        // At the image's left side: someone left, someone else came in.
+        let side = vec![t(1, 30, 5.0, 0.0), t(231, 30, 5.0, 0.0)];
+        assert_eq!(run(&side), vec![vec![0], vec![1]]);
+        // Disabled.
+        let off = TrackerConfig {
+            reunite_gap: 0,
+            ..cfg
+        };
+        let tr = vec![t(1, 30, 500.0, 0.0), t(231, 30, 510.0, 0.0)];
+        let c = reunite(&tr, vec![vec![0], vec![1]], IMAGE, &off);
+        assert_eq!(c, vec![vec![0], vec![1]]);
+    }
+
+    #[test]
+    fn nearest_pairs_first_each_end_once_and_chains_follow_time() {
+        // Two ends and two starts: the nearest start takes the end first; chains of three join.
+        let tr = vec![
+            t(1, 30, 500.0, 0.0),
+            t(1, 30, 530.0, 0.0),
+            t(231, 30, 528.0, 0.0),
+            t(231, 30, 503.0, 0.0),
+            t(461, 30, 504.0, 0.0),
+        ];
+        assert_eq!(run(&tr), vec![vec![0, 3, 4], vec![1, 2]]);
+        let merged = reunite(
+            &tr,
+            (0..tr.len()).map(|k| vec![k]).collect(),
+            IMAGE,
+            &TrackerConfig::default(),
+        );
+        assert!(
+            merged.contains(&vec![0, 3, 4]),
+            "members in time order: {merged:?}"
+        );
+    }
+}
