@@ -205,17 +205,9 @@ pub fn build(tracklets: &[Tracklet], cfg: &TrackerConfig) -> Graph {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tnt_mot::BBox;
 
     fn tr(start: u32, n: usize, x0: f64, vx: f64) -> Tracklet {
-        Tracklet {
-            start,
-            boxes: (0..n)
-                .map(|i| BBox::new(x0 + vx * i as f64, 0.0, 20.0, 40.0))
-                .collect(),
-            scores: vec![1.0; n],
-            sources: (0..n).collect(),
-        }
+        crate::tracklet::moving(start, n, x0, vx, (0.0, 20.0, 40.0))
     }
 
     #[test]

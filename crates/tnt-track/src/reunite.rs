@@ -135,14 +135,7 @@ mod tests {
 
     /// A tracklet from `start` of `n` boxes moving `v` px per frame in x.
     fn t(start: u32, n: usize, x: f64, v: f64) -> Tracklet {
-        Tracklet {
-            start,
-            boxes: (0..n)
-                .map(|i| BBox::new(x + v * i as f64, 200.0, 40.0, 100.0))
-                .collect(),
-            scores: vec![1.0; n],
-            sources: vec![0; n],
-        }
+        crate::tracklet::moving(start, n, x, v, (200.0, 40.0, 100.0))
     }
 
     const IMAGE: (f64, f64) = (1920.0, 1080.0);

@@ -48,6 +48,26 @@ impl Tracklet {
     }
 }
 
+/// For tests: `n` boxes from frame `start`, at x `x0 + vx * k` and row `y`, of size `w` x `h`
+/// (scores 1, sources 0, 1, ...).
+#[cfg(test)]
+pub(crate) fn moving(
+    start: u32,
+    n: usize,
+    x0: f64,
+    vx: f64,
+    (y, w, h): (f64, f64, f64),
+) -> Tracklet {
+    Tracklet {
+        start,
+        boxes: (0..n)
+            .map(|i| BBox::new(x0 + vx * i as f64, y, w, h))
+            .collect(),
+        scores: vec![1.0; n],
+        sources: (0..n).collect(),
+    }
+}
+
 /// Matches rows to columns of a row-major score matrix, keeping pairs with score >= `thresh`.
 pub fn associate(
     scores: &[f64],
