@@ -210,4 +210,43 @@ mod tests {
             "members in time order: {merged:?}"
         );
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Random still and walking tracklets: the output is a partition of the input clusters,
+        /// each in time order without overlap, and every join meets the stage's conditions.
+        #[test]
+        fn output_partitions_the_input_and_every_join_meets_the_conditions(
+            spec in proptest::collection::vec(
+                (1u32..1500, 2usize..40, 0usize..6, 0.0f64..30.0, 0usize..3),
+                1..40,
+            )
+        ) {
+            // Six places (one at the image's left side), so that ends and starts often meet.
+            let cfg = TrackerConfig::default();
+            let tr: Vec<Tracklet> = spec
+                .iter()
+                .map(|&(s, n, at, dx, v)| t(s, n, 5.0 + 350.0 * at as f64 + dx, [0.0, 0.5, 4.0][v]))
+                .collect();
+            let input: Vec<Vec<usize>> = (0..tr.len()).map(|k| vec![k]).collect();
+            let out = reunite(&tr, input, IMAGE, &cfg);
+            let mut all: Vec<usize> = out.iter().flatten().copied().collect();
+            all.sort_unstable();
+            proptest::prop_assert_eq!(all, (0..tr.len()).collect::<Vec<_>>());
+            for c in &out {
+                for w in c.windows(2) {
+                    let (a, b) = (&tr[w[0]], &tr[w[1]]);
+                    let gap = b.start - a.end();
+                    proptest::prop_assert!(gap >= cfg.max_gap && gap <= cfg.reunite_gap, "gap {gap}");
+                    proptest::prop_assert!(speed(a, false) < cfg.reunite_speed);
+                    proptest::prop_assert!(speed(b, true) < cfg.reunite_speed);
+                    let (p, q) = (a.boxes[a.len() - 1], b.boxes[0]);
+                    let d = ((p.x + p.w / 2.0) - (q.x + q.w / 2.0)).abs() / p.h;
+                    proptest::prop_assert!(d < cfg.reunite_dist);
+                    proptest::prop_assert!(clear_of_sides(&p, IMAGE, cfg.reunite_border));
+                    proptest::prop_assert!(clear_of_sides(&q, IMAGE, cfg.reunite_border));
+                }
+            }
+        }
+    }
 }
