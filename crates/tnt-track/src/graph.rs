@@ -39,7 +39,8 @@ impl Graph {
     }
 }
 
-fn centre(b: &tnt_mot::BBox) -> (f64, f64) {
+/// The centre `(x, y)` of `b`.
+pub(crate) fn centre(b: &tnt_mot::BBox) -> (f64, f64) {
     (b.x + b.w / 2.0, b.y + b.h / 2.0)
 }
 

@@ -8,6 +8,7 @@
 use tnt_mot::BBox;
 
 use crate::config::TrackerConfig;
+use crate::graph::centre;
 use crate::tracklet::Tracklet;
 
 /// Largest |ln| ratio of the two heights.
@@ -37,9 +38,8 @@ fn speed(t: &Tracklet, head: bool) -> f64 {
     } else {
         (t.boxes[t.len() - n], t.boxes[t.len() - 1])
     };
-    let dx = (b.x + b.w / 2.0) - (a.x + a.w / 2.0);
-    let dy = (b.y + b.h / 2.0) - (a.y + a.h / 2.0);
-    (dx * dx + dy * dy).sqrt() / (n - 1) as f64 / b.h.max(1e-9)
+    let (p, q) = (centre(&a), centre(&b));
+    (q.0 - p.0).hypot(q.1 - p.1) / (n - 1) as f64 / b.h.max(1e-9)
 }
 
 /// Whether `b` keeps `margin` box widths from the left and right sides and lies inside the top and
@@ -84,7 +84,6 @@ pub fn reunite(
     let standing = |speed: f64, b: &BBox| {
         speed < cfg.reunite_speed && clear_of_sides(b, image, cfg.reunite_border)
     };
-    let centre = |b: &BBox| (b.x + b.w / 2.0, b.y + b.h / 2.0);
     let mut cand = Vec::new();
     for (i, x) in ends.iter().enumerate() {
         if !standing(x.last_speed, &x.last) {

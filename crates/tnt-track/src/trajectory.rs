@@ -83,16 +83,19 @@ pub fn extrapolate(
     steps: usize,
     forward: bool,
 ) -> Vec<(BBox, f64)> {
-    let present: Vec<usize> = (0..boxes.len()).filter(|&k| boxes[k].is_some()).collect();
-    let (Some(&first), Some(&last)) = (present.first(), present.last()) else {
+    let present = |k: &usize| boxes[*k].is_some();
+    let (Some(first), Some(last)) = (
+        boxes.iter().position(Option::is_some),
+        boxes.iter().rposition(Option::is_some),
+    ) else {
         return Vec::new();
     };
     let (edge, inner) = if forward {
         let lo = last.saturating_sub(fit.max(2) - 1);
-        (last, present.iter().copied().find(|&k| k >= lo))
+        (last, (lo..=last).find(present))
     } else {
-        let hi = first + fit.max(2) - 1;
-        (first, present.iter().rev().copied().find(|&k| k <= hi))
+        let hi = (first + fit.max(2) - 1).min(last);
+        (first, (first..=hi).rev().find(present))
     };
     let Some(inner) = inner.filter(|&k| k != edge) else {
         return Vec::new();
@@ -185,14 +188,7 @@ mod tests {
 
     #[test]
     fn two_tracklets_become_one_identity() {
-        let t = |s: u32, n: usize, x: f64| Tracklet {
-            start: s,
-            boxes: (0..n)
-                .map(|i| BBox::new(x + i as f64, 0., 10., 10.))
-                .collect(),
-            scores: vec![1.0; n],
-            sources: vec![0; n],
-        };
+        let t = |s: u32, n: usize, x: f64| crate::tracklet::moving(s, n, x, 1.0, (0.0, 10.0, 10.0));
         let tr = vec![t(1, 3, 0.0), t(6, 2, 5.0), t(1, 2, 100.0)];
         let cfg = TrackerConfig::default();
         let cfg = TrackerConfig { extend: 0, ..cfg };
@@ -217,14 +213,7 @@ mod tests {
     #[test]
     fn ends_are_extended_at_constant_velocity_within_the_run() {
         // One object moving +2 px per frame over frames 2..=6 of a 7-frame run.
-        let t = Tracklet {
-            start: 2,
-            boxes: (0..5)
-                .map(|i| BBox::new(10.0 + 2.0 * i as f64, 5.0, 10.0, 20.0))
-                .collect(),
-            scores: vec![0.9; 5],
-            sources: vec![0; 5],
-        };
+        let t = crate::tracklet::moving(2, 5, 10.0, 2.0, (5.0, 10.0, 20.0));
         let cfg = TrackerConfig {
             extend: 2,
             smooth: 0,
