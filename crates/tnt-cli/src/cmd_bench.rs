@@ -135,13 +135,11 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
         if cam.is_file() {
             let path = crate::cmd_synth::read_camera_txt(&cam)?;
             let exact: Vec<tnt_geom::PairMotion> = (0..path.len().saturating_sub(1))
-                .map(|k| tnt_geom::PairMotion {
-                    kind: MotionKind::Homography,
-                    h: tnt_geom::synth::relative(&path, k).unwrap_or_else(tnt_geom::Mat3::identity),
-                    f: None,
-                    matches: 0,
-                    h_inliers: 0,
-                    f_inliers: 0,
+                .map(|k| {
+                    tnt_geom::PairMotion::known(
+                        tnt_geom::synth::relative(&path, k)
+                            .unwrap_or_else(tnt_geom::Mat3::identity),
+                    )
                 })
                 .collect();
             let counts = score(

@@ -238,9 +238,8 @@ pub fn run(a: TrackArgs) -> Result<()> {
             let path = out.join(format!("{}.txt", s.name()));
             tnt_mot::records::write_tracks(&path, &res.records)?;
             if let Some(dir) = &a.graph {
-                let shift = a.frames.resolve(s.info.seq_length)?.0 - 1;
                 let path = dir.join(format!("{}.txt", s.name()));
-                tnt_mot::records::write_atomic(&path, res.graph_text(shift).as_bytes())
+                tnt_mot::records::write_atomic(&path, res.graph_text().as_bytes())
                     .with_context(|| format!("writing {}", path.display()))?;
             }
             bar.inc(1);

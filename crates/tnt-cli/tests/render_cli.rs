@@ -95,15 +95,8 @@ fn boxes_are_drawn_on_the_frames_and_the_rest_is_left_alone() {
 
     // A video needs ffmpeg: written when it is installed, else a clear error.
     let video = dir.path().join("v.mp4");
-    let run = tnt()
-        .arg("render")
-        .arg(&seq)
-        .arg("--tracker")
-        .arg(&trk)
-        .arg("--out")
-        .arg(&video)
-        .output()
-        .unwrap();
+    let run = render(&seq, &trk, &video, &[]);
+    let run = run.get_output();
     let have_ffmpeg = std::process::Command::new("ffmpeg")
         .arg("-version")
         .output()

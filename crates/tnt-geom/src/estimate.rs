@@ -97,16 +97,25 @@ impl PairMotion {
         }
     }
 
+    /// A known homography `h` (not estimated: no matches), as a homography estimate.
+    pub fn known(h: Mat3) -> PairMotion {
+        PairMotion {
+            kind: MotionKind::Homography,
+            h,
+            f: None,
+            matches: 0,
+            h_inliers: 0,
+            f_inliers: 0,
+        }
+    }
+
     /// A known image translation by (`dx`, `dy`) pixels, as a homography estimate (synthetic
     /// cameras and tests).
     pub fn translation(dx: f64, dy: f64) -> PairMotion {
         PairMotion {
-            kind: MotionKind::Homography,
-            h: Mat3::new(1.0, 0.0, dx, 0.0, 1.0, dy, 0.0, 0.0, 1.0),
-            f: None,
             matches: 100,
             h_inliers: 100,
-            f_inliers: 0,
+            ..PairMotion::known(Mat3::new(1.0, 0.0, dx, 0.0, 1.0, dy, 0.0, 0.0, 1.0))
         }
     }
 }

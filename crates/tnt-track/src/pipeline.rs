@@ -94,6 +94,8 @@ pub struct Sequence<'a> {
 pub struct TrackOutput {
     /// Output boxes in the original frame numbering, trajectory by trajectory (`write_tracks` sorts them).
     pub records: Vec<TrackRecord>,
+    /// The first tracked frame, in the sequence's numbering (frame 1 of `tracklets`).
+    pub first: u32,
     /// The tracklets (frames renumbered from 1 at `first`).
     pub tracklets: Vec<Tracklet>,
     /// The tracklet graph's edges (indices into `tracklets`).
@@ -107,11 +109,12 @@ pub struct TrackOutput {
 }
 
 impl TrackOutput {
-    /// The tracklet graph as text, frames shifted by `shift` back to the sequence's numbering:
-    /// `T tracklet frame x y w h` per tracklet box, `E tracklet tracklet cost` per edge and
-    /// `C trajectory tracklet...` per trajectory (the chosen links), after a `#` header line.
-    pub fn graph_text(&self, shift: u32) -> String {
+    /// The tracklet graph as text, in the sequence's frame numbering: `T tracklet frame x y w h`
+    /// per tracklet box, `E tracklet tracklet cost` per edge and `C trajectory tracklet...` per
+    /// trajectory (the chosen links), after a `#` header line.
+    pub fn graph_text(&self) -> String {
         use std::fmt::Write as _;
+        let shift = self.first - 1;
         let mut o = String::from(
             "# tnt tracklet graph: T tracklet frame x y w h | E tracklet tracklet cost | C trajectory tracklets\n",
         );
@@ -345,6 +348,7 @@ pub fn track(
     stats.t_cluster = (t4 - t3).as_secs_f64();
     Ok(TrackOutput {
         records,
+        first: seq.first,
         tracklets,
         edges: graph.edges,
         costs,
