@@ -24,10 +24,9 @@ import os
 import sys
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from oracle_linking import iou  # noqa: E402
+from oracle_linking import filled_rows, identities, load_gt, write_rows  # noqa: E402
 
 
 def read_graph(path):
@@ -45,31 +44,6 @@ def read_graph(path):
             elif p[0] == "C":
                 chains.append([int(x) for x in p[2:]])
     return boxes, edges, chains
-
-
-def identities(boxes, gt):
-    """The gt identity of every tracklet, or None."""
-    gt_by_frame = collections.defaultdict(list)
-    for r in gt:
-        gt_by_frame[int(r[0])].append(r)
-    by_frame = collections.defaultdict(list)
-    for k, bs in boxes.items():
-        for b in bs:
-            by_frame[b[0]].append((k, np.array(b[1:])))
-    votes = collections.defaultdict(collections.Counter)
-    for fr, rows in by_frame.items():
-        g = np.array(gt_by_frame.get(fr, []))
-        if len(g) == 0:
-            continue
-        m = np.array([iou(b, g[:, 2:6]) for _, b in rows])
-        for i, j in zip(*linear_sum_assignment(-m)):
-            if m[i, j] >= 0.5:
-                votes[rows[i][0]][int(g[j, 1])] += 1
-    ids = {}
-    for k, bs in boxes.items():
-        best = votes[k].most_common(1)
-        ids[k] = best[0][0] if best and 2 * best[0][1] >= len(bs) else None
-    return ids
 
 
 def perfect_chains(boxes, ids, allowed):
@@ -94,23 +68,15 @@ def perfect_chains(boxes, ids, allowed):
     return chains
 
 
-def write(path, boxes, chains):
-    """MOTChallenge rows of the chains, gaps filled linearly."""
-    rows = []
+def chain_rows(boxes, chains):
+    """Rows (frame, id, x, y, w, h) of the chains, gaps filled linearly."""
+    by_chain = {}
     for cid, chain in enumerate(chains, 1):
-        at = {}
+        at = by_chain[cid] = {}
         for k in sorted(chain, key=lambda k: boxes[k][0][0]):
             for b in boxes[k]:
                 at.setdefault(b[0], np.array(b[1:]))
-        frames = sorted(at)
-        for a, b in zip(frames, frames[1:]):
-            for q in range(a + 1, b):
-                w = (q - a) / (b - a)
-                at[q] = (1 - w) * at[a] + w * at[b]
-        rows.extend((f, cid, *at[f]) for f in at)
-    with open(path, "w") as out:
-        for r in sorted(rows):
-            out.write("%d,%d,%.2f,%.2f,%.2f,%.2f,1,-1,-1,-1\n" % r)
+    return filled_rows(by_chain)
 
 
 def main():
@@ -119,17 +85,16 @@ def main():
         os.makedirs(os.path.join(out_dir, v), exist_ok=True)
     for path in sorted(glob.glob(os.path.join(graph_dir, "*.txt"))):
         seq = os.path.basename(path)[:-4]
-        gt = np.loadtxt(os.path.join(gt_root, seq, "gt", "gt.txt"), delimiter=",", ndmin=2)
-        gt = gt[(gt[:, 6] == 1) & (gt[:, 7] == 1)]
         boxes, edges, chosen = read_graph(path)
-        ids = identities(boxes, gt)
+        tracks = np.array([(b[0], k, *b[1:]) for k, bs in boxes.items() for b in bs]).reshape(-1, 6)
+        ids = identities(tracks, load_gt(gt_root, seq))
         variants = {
             "chosen": chosen,
             "graph": perfect_chains(boxes, ids, lambda a, b: (min(a, b), max(a, b)) in edges),
             "all": perfect_chains(boxes, ids, lambda a, b: True),
         }
         for v, chains in variants.items():
-            write(os.path.join(out_dir, v, seq + ".txt"), boxes, chains)
+            write_rows(os.path.join(out_dir, v, seq + ".txt"), chain_rows(boxes, chains))
 
 
 if __name__ == "__main__":

@@ -31,8 +31,15 @@ def iou(a, b):
     return inter / (a[2] * a[3] + b[:, 2] * b[:, 3] - inter)
 
 
-def link(tracks, gt):
-    """Rows (frame, id, x, y, w, h) of the perfectly linked tracks."""
+def load_gt(gt_root, seq):
+    """The considered pedestrian rows of `seq`'s gt.txt under `gt_root`."""
+    gt = np.loadtxt(os.path.join(gt_root, seq, "gt", "gt.txt"), delimiter=",", ndmin=2)
+    return gt[(gt[:, 6] == 1) & (gt[:, 7] == 1)]
+
+
+def identities(tracks, gt):
+    """The gt identity of every track id in `tracks` (rows frame, id, x, y, w, h, ...): the one
+    matched (per frame, Hungarian on IoU, IoU >= 0.5) to at least half of its boxes, else None."""
     by_frame = collections.defaultdict(list)
     for r in gt:
         by_frame[int(r[0])].append(r)
@@ -47,16 +54,16 @@ def link(tracks, gt):
             if m[i, j] >= 0.5:
                 votes[int(t[i, 1])][int(g[j, 1])] += 1
     lengths = collections.Counter(tracks[:, 1].astype(int))
-    label, fresh = {}, 10**6
+    ids = {}
     for tid in sorted(lengths):
         best = votes[tid].most_common(1)
-        if best and best[0][1] >= 0.5 * lengths[tid]:
-            label[tid] = best[0][0]
-        else:
-            label[tid], fresh = fresh, fresh + 1
-    boxes = collections.defaultdict(dict)
-    for r in tracks:
-        boxes[label[int(r[1])]].setdefault(int(r[0]), r[2:6])
+        ids[tid] = best[0][0] if best and best[0][1] >= 0.5 * lengths[tid] else None
+    return ids
+
+
+def filled_rows(boxes):
+    """Rows (frame, id, x, y, w, h) of `boxes` ({id: {frame: box}}), sorted, every gap between
+    two of an id's frames filled by linear interpolation."""
     rows = []
     for nid, d in boxes.items():
         frames = sorted(d)
@@ -69,17 +76,34 @@ def link(tracks, gt):
     return sorted(rows)
 
 
+def write_rows(path, rows):
+    """Writes rows (frame, id, x, y, w, h) as a MOTChallenge tracker file."""
+    with open(path, "w") as out:
+        for r in rows:
+            out.write("%d,%d,%.2f,%.2f,%.2f,%.2f,1,-1,-1,-1\n" % r)
+
+
+def link(tracks, gt):
+    """Rows (frame, id, x, y, w, h) of the perfectly linked tracks."""
+    label, fresh = {}, 10**6
+    for tid, g in identities(tracks, gt).items():
+        if g is not None:
+            label[tid] = g
+        else:
+            label[tid], fresh = fresh, fresh + 1
+    boxes = collections.defaultdict(dict)
+    for r in tracks:
+        boxes[label[int(r[1])]].setdefault(int(r[0]), r[2:6])
+    return filled_rows(boxes)
+
+
 def main():
     trk_dir, gt_root, out_dir = sys.argv[1:4]
     os.makedirs(out_dir, exist_ok=True)
     for path in sorted(glob.glob(os.path.join(trk_dir, "*.txt"))):
         seq = os.path.basename(path)[:-4]
-        gt = np.loadtxt(os.path.join(gt_root, seq, "gt", "gt.txt"), delimiter=",", ndmin=2)
-        gt = gt[(gt[:, 6] == 1) & (gt[:, 7] == 1)]
         tracks = np.loadtxt(path, delimiter=",", ndmin=2)
-        with open(os.path.join(out_dir, seq + ".txt"), "w") as out:
-            for r in link(tracks, gt):
-                out.write("%d,%d,%.2f,%.2f,%.2f,%.2f,1,-1,-1,-1\n" % r)
+        write_rows(os.path.join(out_dir, seq + ".txt"), link(tracks, load_gt(gt_root, seq)))
 
 
 if __name__ == "__main__":
