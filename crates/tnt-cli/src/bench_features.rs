@@ -52,8 +52,11 @@ struct Acc {
     h_err: Vec<f64>,
 }
 
+/// Matched points in two frames, index by index.
+type Matches = (Vec<Pt>, Vec<Pt>);
+
 /// Every fourth match held out; the rest fit.
-fn split(p: &[Pt], q: &[Pt]) -> ((Vec<Pt>, Vec<Pt>), (Vec<Pt>, Vec<Pt>)) {
+fn split(p: &[Pt], q: &[Pt]) -> (Matches, Matches) {
     let (mut fit, mut held) = ((vec![], vec![]), (vec![], vec![]));
     for (i, (a, b)) in p.iter().zip(q).enumerate() {
         let t = if i % 4 == 0 { &mut held } else { &mut fit };

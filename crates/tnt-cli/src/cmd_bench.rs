@@ -128,7 +128,7 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
         };
         for (i, m) in modes.iter().enumerate() {
             let counts = score(*m, local_steps);
-            totals[i] = totals[i].add(counts);
+            totals[i] = totals[i] + counts;
             println!("{}", counts_line(m.name(), &counts));
         }
         let cam = seq.dir.join("camera.txt");
@@ -146,7 +146,7 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
                 MotionMode::Homography,
                 tnt_track::pipeline::window_steps(&exact, first),
             );
-            totals[modes.len()] = totals[modes.len()].add(counts);
+            totals[modes.len()] = totals[modes.len()] + counts;
             any_truth = true;
             println!(
                 "{}  (the generator's camera, camera.txt: exact for a static source)",

@@ -269,6 +269,9 @@ fn edge_matrix<const N: usize>(
     (x, y)
 }
 
+/// A named reference score over an edge's features, reported beside a fitted model.
+type Baseline<'a, const N: usize> = (&'a str, &'a dyn Fn(&[f64; N]) -> f64);
+
 /// Fits a class-balanced logistic edge model (`what`) with the link prior on the edges of
 /// `--frames` and reports it, and `baseline` if given, on those and on the `--val-frames` edges.
 fn fit_edge_model<const N: usize>(
@@ -277,7 +280,7 @@ fn fit_edge_model<const N: usize>(
     cfg: &tnt_track::TrackerConfig,
     what: &str,
     feat: impl Fn(&EdgeRound, usize, usize) -> [f64; N],
-    baseline: Option<(&str, &dyn Fn(&[f64; N]) -> f64)>,
+    baseline: Option<Baseline<N>>,
 ) -> Result<LinearModel> {
     let pool = edge_pool(data, cfg, a.frames, a.edge_rounds, a.seed)?;
     let (x, y) = edge_matrix(&pool, &feat);

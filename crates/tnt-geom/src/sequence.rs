@@ -1,7 +1,7 @@
 //! Camera motion of a whole sequence: every frame's features once (frames in parallel, a chunk at a
 //! time so memory stays bounded), then every consecutive pair's estimate.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -44,7 +44,7 @@ struct FrameFeatures {
 }
 
 fn frame_features(
-    path: &PathBuf,
+    path: &Path,
     boxes: &[BBox],
     opts: &FeatureOptions,
 ) -> Result<FrameFeatures, GeomError> {

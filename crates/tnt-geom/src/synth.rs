@@ -71,6 +71,8 @@ pub fn camera_path(width: f64, height: f64, frames: usize, cam: &VirtualCamera) 
         rng.range(0.0, 2.0 * (x_hi - x_lo).max(0.0)),
         rng.range(0.0, 2.0 * (y_hi - y_lo).max(0.0)),
     );
+    // 6.283, not TAU: the recorded benchmark scenes were drawn with this range.
+    #[allow(clippy::approx_constant)]
     let (phase_z, phase_p) = (rng.range(0.0, 6.283), rng.range(0.0, 6.283));
     let period = (1200.0 / cam.speed.max(0.5)).max(60.0);
     let sigma = cam.shake * src_speed;

@@ -117,7 +117,7 @@ impl TrackletNetConfig {
     /// Checks that the configuration describes a buildable network.
     pub fn validate(&self) -> Result<()> {
         let bad = |m: String| Err(NnError::Config(m));
-        if self.window == 0 || self.window % 8 != 0 {
+        if self.window == 0 || !self.window.is_multiple_of(8) {
             return bad(format!(
                 "window {} must be a positive multiple of 8",
                 self.window

@@ -143,7 +143,7 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
     let cout = s.cout;
     let mut out = vec![0.0f32; m * cout];
     let kpairs = pc.kpairs;
-    let even = x.c % 2 == 0;
+    let even = x.c.is_multiple_of(2);
     // bf16 copy of the input: channel pairs as u32 (even channel counts), else single u16s.
     let (xp, xs): (Vec<u32>, Vec<u16>) = if even {
         (

@@ -32,7 +32,7 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
 impl Embeddings {
     /// Wraps `data` (`rows x dim`, row-major); rows are L2-normalised here.
     pub fn new(dim: usize, mut data: Vec<f32>) -> Result<Embeddings, String> {
-        if dim == 0 || data.len() % dim != 0 {
+        if dim == 0 || !data.len().is_multiple_of(dim) {
             return Err(format!(
                 "{} values are not a whole number of {dim}-d rows",
                 data.len()

@@ -123,8 +123,8 @@ impl AppearanceStats {
                 m.iter_mut().for_each(|a| *a /= idx.len() as f64);
                 let dev = |i: usize, k: usize| s.gt_rows.row(i)[k] as f64 - m[k];
                 for (p, &i) in idx.iter().enumerate() {
-                    for k in 0..d {
-                        c0[k] += dev(i, k).powi(2);
+                    for (k, c) in c0.iter_mut().enumerate().take(d) {
+                        *c += dev(i, k).powi(2);
                     }
                     n0 += 1;
                     for (lag, c, n) in [(1u32, &mut c1, &mut n1), (2u32, &mut c2, &mut n2)] {
@@ -134,8 +134,8 @@ impl AppearanceStats {
                         if s.gt[j].frame != s.gt[i].frame + lag {
                             continue;
                         }
-                        for k in 0..d {
-                            c[k] += dev(i, k) * dev(j, k);
+                        for (k, v) in c.iter_mut().enumerate().take(d) {
+                            *v += dev(i, k) * dev(j, k);
                         }
                         *n += 1;
                     }

@@ -600,7 +600,7 @@ mod tests {
             .iter()
             .map(|&(i, j, c)| (i.min(j), i.max(j), c))
             .collect();
-        e.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        e.sort_by_key(|a| (a.0, a.1));
         let mut g = Graph {
             edges: e.iter().map(|x| (x.0, x.1)).collect(),
             adj: vec![Vec::new(); n],

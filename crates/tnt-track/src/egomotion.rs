@@ -132,13 +132,13 @@ impl CameraPath {
         if opts.smooth > 0 {
             let w = opts.smooth;
             let raw = steps.clone();
-            for f in 2..n {
+            for (f, step) in steps.iter_mut().enumerate().take(n).skip(2) {
                 let lo = f.saturating_sub(w).max(2);
                 let hi = (f + w).min(n - 1);
                 let mut a: Vec<f64> = (lo..=hi).map(|g| raw[g].0).collect();
                 let mut b: Vec<f64> = (lo..=hi).map(|g| raw[g].1).collect();
                 let mut c: Vec<f64> = (lo..=hi).map(|g| raw[g].2).collect();
-                steps[f] = (median(&mut a), median(&mut b), median(&mut c));
+                *step = (median(&mut a), median(&mut b), median(&mut c));
             }
         }
         // Two tests, in one pass over the votes. Static camera: the typical step's displacement at

@@ -243,8 +243,9 @@ fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
         for r in c + 1..n {
             let f = a[r][c] / a[c][c];
             if f != 0.0 {
-                for k in c..n {
-                    a[r][k] -= f * a[c][k];
+                let (pivot, below) = a.split_at_mut(r);
+                for (x, &y) in below[0][c..n].iter_mut().zip(&pivot[c][c..n]) {
+                    *x -= f * y;
                 }
                 b[r] -= f * b[c];
             }
@@ -307,6 +308,6 @@ mod tests {
             .filter(|(r, &l)| (m.logit(*r) > 0.0) == (l == 0))
             .count();
         assert_eq!(acc, 200);
-        assert!(LinearModel::fit(&x, &vec![0; 200], 1e-3).is_err());
+        assert!(LinearModel::fit(&x, &[0; 200], 1e-3).is_err());
     }
 }

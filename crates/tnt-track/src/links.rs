@@ -38,9 +38,12 @@ impl LinkCounts {
     pub fn fnr(&self) -> f64 {
         self.fn_ as f64 / (self.tp + self.fn_).max(1) as f64
     }
+}
 
+impl std::ops::Add for LinkCounts {
+    type Output = LinkCounts;
     /// The sum of two counts.
-    pub fn add(self, o: LinkCounts) -> LinkCounts {
+    fn add(self, o: LinkCounts) -> LinkCounts {
         LinkCounts {
             tp: self.tp + o.tp,
             fp: self.fp + o.fp,

@@ -124,14 +124,14 @@ pub fn interpolate(boxes: &mut [Option<(BBox, f64)>], max_gap: usize) {
             if gap > 0 && gap <= max_gap {
                 let (a, sa) = boxes[p].expect("observed");
                 let (b, sb) = boxes[k].expect("observed");
-                for q in p + 1..k {
+                for (q, slot) in boxes.iter_mut().enumerate().take(k).skip(p + 1) {
                     let f = (q - p) as f64 / (k - p) as f64;
                     let lerp = |u: f64, v: f64| u + (v - u) * f;
                     let x0 = lerp(a.x, b.x);
                     let y0 = lerp(a.y, b.y);
                     let x1 = lerp(a.x2(), b.x2());
                     let y1 = lerp(a.y2(), b.y2());
-                    boxes[q] = Some((BBox::new(x0, y0, x1 - x0, y1 - y0), lerp(sa, sb)));
+                    *slot = Some((BBox::new(x0, y0, x1 - x0, y1 - y0), lerp(sa, sb)));
                 }
             }
         }

@@ -188,7 +188,7 @@ impl WindowBatch {
             Placement::Inference => {
                 let lo = s1.min(s2);
                 let hi = e1.max(e2);
-                if hi - lo + 1 <= t as i64 {
+                if hi - lo < t as i64 {
                     lo
                 } else {
                     let mid = (e1 + s2).div_euclid(2);
@@ -243,13 +243,13 @@ impl WindowBatch {
             } else {
                 0.0
             };
-            for k in p + 1..q {
+            for (k, slot) in row.iter_mut().enumerate().take(q).skip(p + 1) {
                 let f = (k - p) as f32 / (q - p) as f32;
                 let mut v = va + (vb - va) * f;
                 if let Some(g) = rng.as_deref_mut() {
                     v += (sigma as f64 * g.normal()) as f32;
                 }
-                row[k] = v;
+                *slot = v;
             }
         }
     }

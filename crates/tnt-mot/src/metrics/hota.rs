@@ -229,6 +229,7 @@ impl Hota {
     }
 
     /// Combines sequences as TrackEval does: sums of counts, TP-weighted averages of the association scores.
+    #[allow(clippy::needless_range_loop)] // parallel per-alpha arrays read clearer by index
     pub fn combine<'a>(all: impl IntoIterator<Item = &'a Hota> + Clone) -> Hota {
         let mut res = Hota::zeros();
         let mut loc = [0.0; NUM_ALPHAS];

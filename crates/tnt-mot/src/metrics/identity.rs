@@ -70,9 +70,8 @@ impl Identity {
                 *v = if c == r { gt_count[r] } else { BIG };
             }
         }
-        for p in 0..pairs.len() {
+        for (p, &pm) in potential.iter().enumerate().take(pairs.len()) {
             let (r, c) = pairs.ids(p);
-            let pm = potential[p];
             cost[r * n + c] = (gt_count[r] - pm) + (trk_count[c] - pm);
         }
         for t in 0..nt {
