@@ -19,7 +19,9 @@ use crate::nn::to_pair_batch;
 #[derive(Args, Debug)]
 #[command(after_help = "\
 Example (the shipped default model):
-  tnt train ../shared/data/MOT17/train --arch fast --steps 3000 --seed 1 --out models/trackletnet-fast.safetensors
+  tnt train ../shared/data/MOT17/train --arch fast --steps 3000 --decay-steps 1200 --seed 0 \\
+    --checkpoint-every 3000 --net-set relative_rows=true --edges 0.5 --edge-rounds 4 \\
+    --out models/trackletnet-fast.safetensors
 
 Training pairs are drawn from the ground truth of --frames (default first-half: the protocol of
 ../shared/data/README.md trains on first halves only); validation pairs from --val-frames.")]
@@ -572,6 +574,10 @@ fn override_net(net: TrackletNetConfig, sets: &[String]) -> Result<TrackletNetCo
         return Ok(net);
     }
     let mut v = serde_json::to_value(&net)?;
+    // Fields left out of the stored form at their defaults can be set too.
+    if let Some(obj) = v.as_object_mut() {
+        obj.entry("relative_rows").or_insert(false.into());
+    }
     for s in sets {
         let (k, val) = s
             .split_once('=')
@@ -625,12 +631,16 @@ pub fn run(a: TrainArgs) -> Result<()> {
         window: net.window,
         hard_negatives: a.hard_negatives,
         appearance_rows: d,
+        relative_rows: net.relative_rows,
         ..Default::default()
     };
     let mut sampler = PairSampler::new(train, scfg.clone(), a.seed);
     // Validation on the tracker's own second-half edges (unaugmented): the pairs that matter.
     let val_edges = edge_pool(&data, &cfg, a.val_frames, 1, a.seed)?;
-    let val_edge_batch = to_pair_batch(val_edges.all(net.rows(), net.window), true);
+    let val_edge_batch = to_pair_batch(
+        val_edges.all(net.rows(), net.window, net.relative_rows),
+        true,
+    );
     if a.edges > 0.0 {
         let pool = edge_pool(&data, &cfg, a.frames, a.edge_rounds, a.seed)?;
         let (s, d) = pool.counts();

@@ -43,6 +43,10 @@ pub struct TrackletNetConfig {
     /// the d appearance rows directly).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub appearance_input: usize,
+    /// Location rows relative to the junction box (offsets in its heights, log size ratios)
+    /// instead of image-normalised (the original).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub relative_rows: bool,
 }
 
 fn is_zero(v: &usize) -> bool {
@@ -70,6 +74,7 @@ impl TrackletNetConfig {
             appearance_mean_after: 3,
             init: Init::He,
             appearance_input: 0,
+            relative_rows: false,
         }
     }
 
@@ -87,6 +92,7 @@ impl TrackletNetConfig {
             appearance_mean_after: 1,
             init: Init::He,
             appearance_input: 0,
+            relative_rows: false,
         }
     }
 

@@ -36,6 +36,7 @@ fn tiny(d: usize, shared: bool, mean_after: usize) -> TrackletNetConfig {
         appearance_mean_after: mean_after,
         init: Init::He,
         appearance_input: 0,
+        relative_rows: false,
     }
 }
 
@@ -228,7 +229,11 @@ fn tensors_of(batch: &PairBatch, device: &Device) -> (Tensor<3>, Tensor<3>) {
 #[test]
 fn save_load_round_trip_is_exact() {
     let dir = tempfile::tempdir().unwrap();
-    for cfg in [tiny(3, true, 1), TrackletNetConfig::fast(2)] {
+    let relative = TrackletNetConfig {
+        relative_rows: true,
+        ..TrackletNetConfig::fast(0)
+    };
+    for cfg in [tiny(3, true, 1), TrackletNetConfig::fast(2), relative] {
         let net = TrackletNet::new(&cfg, &cpu_device(), 21).unwrap();
         let path = dir.path().join("m.safetensors");
         net.save(&path).unwrap();

@@ -259,8 +259,8 @@ impl EdgePool {
         &self.rounds
     }
     /// All edges in order, as one batch (for validation).
-    pub fn all(&self, rows: usize, t: usize) -> WindowBatch {
-        let mut out = WindowBatch::new(rows, t);
+    pub fn all(&self, rows: usize, t: usize, relative: bool) -> WindowBatch {
+        let mut out = WindowBatch::with_relative(rows, t, relative);
         for round in &self.rounds {
             for &(a, b, l) in &round.edges {
                 out.push(

@@ -135,6 +135,8 @@ pub struct SamplerConfig {
     /// Appearance rows per window (0: location only). Sequences without appearance rows are not
     /// sampled when this is positive.
     pub appearance_rows: usize,
+    /// Windows with relative location rows (the network's `relative_rows`).
+    pub relative_rows: bool,
 }
 
 impl Default for SamplerConfig {
@@ -150,6 +152,7 @@ impl Default for SamplerConfig {
             hard_negatives: 0.0,
             gate: crate::config::TrackerConfig::default(),
             appearance_rows: 0,
+            relative_rows: false,
         }
     }
 }
@@ -299,7 +302,11 @@ impl PairSampler {
 
     /// One balanced batch of `n` windows (n/2 positives, labelled 0; n/2 negatives, labelled 1).
     pub fn batch(&mut self, n: usize) -> WindowBatch {
-        let mut out = WindowBatch::new(4 + self.cfg.appearance_rows, self.cfg.window);
+        let mut out = WindowBatch::with_relative(
+            4 + self.cfg.appearance_rows,
+            self.cfg.window,
+            self.cfg.relative_rows,
+        );
         let c = self.rng.range(self.cfg.connect.0, self.cfg.connect.1);
         let total: f64 = self.seq_weights.iter().sum();
         if total <= 0.0 {

@@ -16,6 +16,8 @@ pub struct TrackFeatures {
     pub rows: usize,
     /// `len * rows` values.
     pub values: Vec<f32>,
+    /// Image width / height, to put the normalised x and y rows on one scale.
+    pub aspect: f32,
 }
 
 impl TrackFeatures {
@@ -68,6 +70,7 @@ pub fn track_features(
         start: t.start,
         rows,
         values,
+        aspect: (image.0 / image.1) as f32,
     }
 }
 
@@ -147,6 +150,8 @@ pub struct WindowBatch {
     pub masks: Vec<f32>,
     /// Labels (0 same object, 1 different), for training.
     pub labels: Vec<u8>,
+    /// Location rows relative to the first tracklet's last box in the window (see [`relative`]).
+    pub relative: bool,
 }
 
 impl WindowBatch {
@@ -156,6 +161,13 @@ impl WindowBatch {
             rows,
             t,
             ..Default::default()
+        }
+    }
+    /// An empty batch whose location rows are made relative when `relative` (a network's setting).
+    pub fn with_relative(rows: usize, t: usize, relative: bool) -> WindowBatch {
+        WindowBatch {
+            relative,
+            ..WindowBatch::new(rows, t)
         }
     }
     /// Number of windows.
@@ -228,12 +240,56 @@ impl WindowBatch {
                 }
             }
         }
-        let (Some(p), Some(q)) = (last1, first2) else {
-            return;
-        };
-        if q <= p + 1 {
-            return;
+        if let (Some(p), Some(q)) = (last1, first2) {
+            if q > p + 1 {
+                fill_gap(feat, masks, rows, t, p, q, noise);
+            }
         }
+        if self.relative {
+            if let Some(r) = last1.or(first2) {
+                relative(feat, masks, t, r, last1.zip(first2), a.aspect);
+            }
+        }
+    }
+}
+
+/// Location rows made scale-free around reference frame `r`: centre offsets in reference box
+/// heights (x on the y scale through `aspect`), width and height as log ratios to the reference.
+/// Frames outside both tracklets and the filled gap (`gap`: the frames between its two ends) stay 0.
+pub fn relative(
+    feat: &mut [f32],
+    masks: &[f32],
+    t: usize,
+    r: usize,
+    gap: Option<(usize, usize)>,
+    aspect: f32,
+) {
+    let (rx, ry, rw, rh) = (feat[r], feat[t + r], feat[2 * t + r], feat[3 * t + r]);
+    let (rw, rh) = (rw.max(1e-6), rh.max(1e-6));
+    for k in 0..t {
+        let inside =
+            masks[k] > 0.0 || masks[t + k] > 0.0 || gap.is_some_and(|(p, q)| k > p && k < q);
+        if !inside {
+            continue;
+        }
+        feat[k] = (feat[k] - rx) * aspect / rh;
+        feat[t + k] = (feat[t + k] - ry) / rh;
+        feat[2 * t + k] = (feat[2 * t + k].max(1e-6) / rw).ln();
+        feat[3 * t + k] = (feat[3 * t + k].max(1e-6) / rh).ln();
+    }
+}
+
+/// Fills the gap frames `p+1..q` of every row by linear interpolation (with the original's noise).
+fn fill_gap(
+    feat: &mut [f32],
+    masks: &[f32],
+    rows: usize,
+    t: usize,
+    p: usize,
+    q: usize,
+    noise: Option<&mut Rng>,
+) {
+    {
         let mut rng = noise;
         for r in 0..rows {
             let row = &mut feat[r * t..(r + 1) * t];
@@ -280,6 +336,7 @@ mod tests {
             start,
             rows: 4,
             values: (0..n * 4).map(|i| v0 + (i / 4) as f32).collect(),
+            aspect: 1.0,
         }
     }
 
@@ -319,5 +376,60 @@ mod tests {
         let m = &w.masks;
         assert_eq!(m[..64].iter().sum::<f32>(), 27.0);
         assert_eq!(m[64..].iter().sum::<f32>(), 27.0);
+    }
+
+    #[test]
+    fn relative_rows_are_scale_free_around_the_junction() {
+        // A person 0.2 image heights tall walking right at 0.01 widths per frame in a 16:9 frame,
+        // and the same scene at half the scale: the relative windows must be equal.
+        let walk = |scale: f32, start: u32, n: usize| TrackFeatures {
+            start,
+            rows: 4,
+            values: (0..n)
+                .flat_map(|k| {
+                    let f = (start as usize + k) as f32;
+                    [
+                        scale * (0.1 + 0.01 * f),
+                        scale * 0.5,
+                        scale * 0.05,
+                        scale * 0.2,
+                    ]
+                })
+                .collect(),
+            aspect: 16.0 / 9.0,
+        };
+        let mut w = WindowBatch::with_relative(4, 64, true);
+        for scale in [1.0, 0.5] {
+            w.push(
+                &walk(scale, 1, 10),
+                &walk(scale, 16, 10),
+                Placement::Inference,
+                None,
+            );
+        }
+        let (a, b) = w.features.split_at(4 * 64);
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() < 1e-5, "{x} vs {y}");
+        }
+        // The junction (frame 10, index 9) is the origin; the filled gap and the second tracklet
+        // move on at 0.01 * 16/9 / 0.2 heights per frame; nothing outside the pair is set.
+        assert_eq!([a[9], a[64 + 9], a[128 + 9], a[192 + 9]], [0.0; 4]);
+        let step = 0.01 * 16.0 / 9.0 / 0.2;
+        assert!((a[12] - 3.0 * step).abs() < 1e-5, "gap frame: {}", a[12]);
+        assert!(
+            (a[20] - 11.0 * step).abs() < 1e-5,
+            "second tracklet: {}",
+            a[20]
+        );
+        assert_eq!(a[30], 0.0, "after the second tracklet stays zero");
+        // The original layout is untouched by the setting's default.
+        let mut plain = WindowBatch::new(4, 64);
+        plain.push(
+            &walk(1.0, 1, 10),
+            &walk(1.0, 16, 10),
+            Placement::Inference,
+            None,
+        );
+        assert!((plain.features[9] - 0.2).abs() < 1e-6);
     }
 }
