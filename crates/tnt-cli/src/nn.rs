@@ -9,7 +9,7 @@ use tnt_track::tracklet::Tracklet;
 use tnt_track::window::{track_rows, AppearanceRows, Placement, TrackFeatures, WindowBatch};
 
 /// The shipped default model (`models/trackletnet-fast.safetensors`), trained by
-/// `tnt train ../shared/data/MOT17/train --arch fast --steps 10000 --decay-steps 4000 --seed 0 --checkpoint-every 10000 --out models/trackletnet-fast.safetensors`.
+/// `tnt train ../shared/data/MOT17/train --arch fast --steps 3000 --decay-steps 1200 --seed 0 --checkpoint-every 3000 --net-set relative_rows=true --edges 0.5 --edge-rounds 4 --out models/trackletnet-fast.safetensors`.
 pub const DEFAULT_MODEL: &[u8] = include_bytes!("../../../models/trackletnet-fast.safetensors");
 
 /// The shipped linear edge model (`models/edge-linear.toml`), fitted by
@@ -89,7 +89,7 @@ impl EdgeScorer for TrackletNetCost {
             .collect();
         let mut costs = Vec::with_capacity(graph.edges.len());
         for chunk in graph.edges.chunks(self.chunk.max(1)) {
-            let mut w = WindowBatch::new(4 + d, cfg.window);
+            let mut w = WindowBatch::with_relative(4 + d, cfg.window, cfg.relative_rows);
             for &e in chunk {
                 let (a, b) = window_order(tracklets, e);
                 w.push(&feats[a], &feats[b], Placement::Inference, None);
