@@ -15,8 +15,10 @@ pub enum Init {
     He,
 }
 
-/// Architecture of a TrackletNet (see the crate docs for the layer-by-layer description).
+/// Architecture of a TrackletNet (see the crate docs for the layer-by-layer description). Unknown
+/// fields are refused, so a file from a newer `tnt` is never scored as if its settings were absent.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrackletNetConfig {
     /// Number of appearance rows d after the 4 location rows (0 = location only).
     pub appearance_rows: usize,

@@ -344,6 +344,22 @@ fn mismatched_files_give_typed_errors() {
         }
         other => panic!("expected a shape mismatch, got {other:?}"),
     }
+    // A setting this build does not know (a newer file): refused, naming it.
+    let mut future = serde_json::to_value(&small).unwrap();
+    future["warp_rows"] = true.into();
+    let meta = HashMap::from([
+        (CONFIG_KEY.to_string(), future.to_string()),
+        (FORMAT_KEY.to_string(), FORMAT.to_string()),
+    ]);
+    std::fs::write(
+        &path,
+        safetensors::serialize(views.clone(), Some(meta)).unwrap(),
+    )
+    .unwrap();
+    assert!(
+        matches!(load(&path), Err(NnError::Config(m)) if m.contains("warp_rows")),
+        "an unknown setting must be refused"
+    );
     // No metadata at all.
     std::fs::write(&path, safetensors::serialize(views.clone(), None).unwrap()).unwrap();
     assert!(matches!(load(&path), Err(NnError::Format(_))));
