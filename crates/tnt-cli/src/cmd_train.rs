@@ -573,11 +573,7 @@ fn override_net(net: TrackletNetConfig, sets: &[String]) -> Result<TrackletNetCo
     if sets.is_empty() {
         return Ok(net);
     }
-    let mut v = serde_json::to_value(&net)?;
-    // Fields left out of the stored form at their defaults can be set too.
-    if let Some(obj) = v.as_object_mut() {
-        obj.entry("relative_rows").or_insert(false.into());
-    }
+    let mut v = net.editable_json();
     for s in sets {
         let (k, val) = s
             .split_once('=')

@@ -98,6 +98,16 @@ impl TrackletNetConfig {
         }
     }
 
+    /// The configuration as a JSON object holding every field a user may set by name, also
+    /// `relative_rows`, which stored files leave out while it is false.
+    pub fn editable_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).expect("a plain struct serialises");
+        if let Some(obj) = v.as_object_mut() {
+            obj.insert("relative_rows".into(), self.relative_rows.into());
+        }
+        v
+    }
+
     /// Total feature rows per pair, 4 + d.
     pub fn rows(&self) -> usize {
         4 + self.appearance_rows

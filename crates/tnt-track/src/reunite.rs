@@ -17,14 +17,14 @@ pub const HEIGHT_TOLERANCE: f64 = 0.2;
 /// Frames at each end over which the speed is measured.
 const SPEED_FRAMES: usize = 10;
 
-/// One trajectory's two ends.
+/// One trajectory's two ends, and whether each is standing clear of the sides.
 struct Ends {
     start: u32,
     first: BBox,
-    first_speed: f64,
+    first_standing: bool,
     end: u32,
     last: BBox,
-    last_speed: f64,
+    last_standing: bool,
 }
 
 /// Centre speed over the first (`head`) or last [`SPEED_FRAMES`] boxes, in box heights per frame.
@@ -61,19 +61,23 @@ pub fn reunite(
     if hi <= lo || clusters.len() < 2 {
         return clusters;
     }
+    let standing = |t: &Tracklet, head: bool, b: &BBox| {
+        speed(t, head) < cfg.reunite_speed && clear_of_sides(b, image, cfg.reunite_border)
+    };
     let ends: Vec<Ends> = clusters
         .iter()
         .map(|c| {
             let f = c.iter().copied().min_by_key(|&m| tr[m].start);
             let l = c.iter().copied().max_by_key(|&m| tr[m].end());
             let (f, l) = (&tr[f.expect("non-empty")], &tr[l.expect("non-empty")]);
+            let (first, last) = (f.boxes[0], l.boxes[l.len() - 1]);
             Ends {
                 start: f.start,
-                first: f.boxes[0],
-                first_speed: speed(f, true),
+                first,
+                first_standing: standing(f, true, &first),
                 end: l.end(),
-                last: l.boxes[l.len() - 1],
-                last_speed: speed(l, false),
+                last,
+                last_standing: standing(l, false, &last),
             }
         })
         .collect();
@@ -81,19 +85,16 @@ pub fn reunite(
     let mut by_start: Vec<usize> = (0..ends.len()).collect();
     by_start.sort_by_key(|&k| (ends[k].start, k));
     let starts: Vec<u32> = by_start.iter().map(|&k| ends[k].start).collect();
-    let standing = |speed: f64, b: &BBox| {
-        speed < cfg.reunite_speed && clear_of_sides(b, image, cfg.reunite_border)
-    };
     let mut cand = Vec::new();
     for (i, x) in ends.iter().enumerate() {
-        if !standing(x.last_speed, &x.last) {
+        if !x.last_standing {
             continue;
         }
         let from = starts.partition_point(|&s| s < x.end + lo);
         let to = starts.partition_point(|&s| s <= x.end + hi);
         for &j in &by_start[from..to] {
             let y = &ends[j];
-            if !standing(y.first_speed, &y.first) {
+            if !y.first_standing {
                 continue;
             }
             let (p, q) = (centre(&x.last), centre(&y.first));

@@ -287,26 +287,23 @@ fn fill_gap(
     t: usize,
     p: usize,
     q: usize,
-    noise: Option<&mut Rng>,
+    mut rng: Option<&mut Rng>,
 ) {
-    {
-        let mut rng = noise;
-        for r in 0..rows {
-            let row = &mut feat[r * t..(r + 1) * t];
-            let (va, vb) = (row[p], row[q]);
-            let sigma = if rng.is_some() {
-                0.5 * (masked_std(row, &masks[..t]) + masked_std(row, &masks[t..]))
-            } else {
-                0.0
-            };
-            for (k, slot) in row.iter_mut().enumerate().take(q).skip(p + 1) {
-                let f = (k - p) as f32 / (q - p) as f32;
-                let mut v = va + (vb - va) * f;
-                if let Some(g) = rng.as_deref_mut() {
-                    v += (sigma as f64 * g.normal()) as f32;
-                }
-                *slot = v;
+    for r in 0..rows {
+        let row = &mut feat[r * t..(r + 1) * t];
+        let (va, vb) = (row[p], row[q]);
+        let sigma = if rng.is_some() {
+            0.5 * (masked_std(row, &masks[..t]) + masked_std(row, &masks[t..]))
+        } else {
+            0.0
+        };
+        for (k, slot) in row.iter_mut().enumerate().take(q).skip(p + 1) {
+            let f = (k - p) as f32 / (q - p) as f32;
+            let mut v = va + (vb - va) * f;
+            if let Some(g) = rng.as_deref_mut() {
+                v += (sigma as f64 * g.normal()) as f32;
             }
+            *slot = v;
         }
     }
 }
