@@ -146,7 +146,7 @@ impl AppearanceArgs {
             );
         }
         Ok(Some(Appearance {
-            embedder: Embedder::new(&weights, &tnt_reid::cpu_device()),
+            embedder: Embedder::new(&weights, &crate::device::get()?),
             cache: self.cache(),
         }))
     }

@@ -196,8 +196,10 @@ pub struct BenchNetArgs {
 }
 
 fn bench_net(a: BenchNetArgs) -> Result<()> {
+    let device = crate::device::get()?;
     println!(
-        "tnt bench trackletnet: batch {}, {} timed passes, {} threads",
+        "tnt bench trackletnet: device {}, batch {}, {} timed passes, {} threads",
+        crate::device::spec(),
         a.batch,
         a.passes,
         rayon::current_num_threads()
@@ -217,7 +219,7 @@ fn bench_net(a: BenchNetArgs) -> Result<()> {
             } else {
                 a.batch
             };
-            let pps = tnt_nn::bench_pairs_per_second(&cfg, batch, a.passes);
+            let pps = tnt_nn::bench_pairs_per_second(&cfg, batch, a.passes, &device);
             println!(
                 "{name:>5} d={d:<4} {:>10.1} pairs/s  {:>10.3} MMAC/pair",
                 pps,
@@ -262,7 +264,7 @@ fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
         anyhow::anyhow!("no re-ID model: pass --reid-model or run `tnt models fetch`")
     })?;
     let weights = crate::appearance::load_reid(&path)?;
-    let mut emb = tnt_reid::Embedder::new(&weights, &tnt_reid::cpu_device());
+    let mut emb = tnt_reid::Embedder::new(&weights, &crate::device::get()?);
     emb.batch = a.batch.max(1);
     // Real crops: the first `crops` detections in frame order.
     let mut crops = Vec::with_capacity(a.crops * CROP_LEN);

@@ -114,7 +114,7 @@ pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeS
         CostKind::Trackletnet => {
             let (scorer, app) = match model {
                 Some(path) => (
-                    tnt_nn::Scorer::load(path).with_context(|| {
+                    tnt_nn::Scorer::load_on(path, crate::device::get()?).with_context(|| {
                         format!("{}: cannot load the TrackletNet model", path.display())
                     })?,
                     None,

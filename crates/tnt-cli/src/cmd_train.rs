@@ -663,7 +663,8 @@ pub fn run(a: TrainArgs) -> Result<()> {
         seed: a.seed,
         ..Default::default()
     };
-    let mut trainer = Trainer::new(&net, tcfg).context("building the network")?;
+    let mut trainer =
+        Trainer::new_on(&net, tcfg, crate::device::get()?).context("building the network")?;
     if let Some(p) = projection {
         trainer.set_projection(p)?;
     }

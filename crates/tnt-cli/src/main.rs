@@ -12,6 +12,7 @@ mod cmd_render;
 mod cmd_synth;
 mod cmd_track;
 mod cmd_train;
+mod device;
 mod nn;
 mod plot;
 mod report;
@@ -29,6 +30,10 @@ struct Cli {
     /// Worker threads (default: all cores).
     #[arg(long, global = true)]
     threads: Option<usize>,
+    /// Where TrackletNet and the re-ID network run: `cpu`, `cuda` or `cuda:N` (a GPU needs a
+    /// build with `--features cuda`).
+    #[arg(long, global = true, default_value = "cpu", value_parser = device::parse)]
+    device: tnt_nn::DeviceSpec,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -77,6 +82,16 @@ fn main() -> std::process::ExitCode {
         let _ = rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build_global();
+    }
+    device::set(cli.device);
+    // A GPU that was asked for is opened (and probed) up front, so a build without CUDA or a
+    // machine without a driver fails at once, whatever the command.
+    if cli.device.is_gpu() {
+        if let Err(e) = device::get() {
+            eprintln!("error: {e:#}");
+            return std::process::ExitCode::from(2);
+        }
+        tracing::info!("networks run on {}", cli.device);
     }
     let result = match cli.cmd {
         Cmd::Demo(a) => cmd_demo::run(a),

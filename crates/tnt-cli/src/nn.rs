@@ -22,18 +22,18 @@ pub const DEFAULT_LINEAR: &str = include_str!("../../../models/edge-linear.toml"
 pub const DEFAULT_APP_MODEL: &[u8] =
     include_bytes!("../../../models/trackletnet-fast-app16.safetensors");
 
-/// Loads the shipped default model onto the CPU.
-pub fn default_scorer() -> tnt_nn::Result<Scorer> {
+/// Loads the shipped default model onto the `--device`.
+pub fn default_scorer() -> anyhow::Result<Scorer> {
     scorer_from(DEFAULT_MODEL)
 }
 
-/// Loads the shipped appearance TrackletNet onto the CPU.
-pub fn default_app_scorer() -> tnt_nn::Result<Scorer> {
+/// Loads the shipped appearance TrackletNet onto the `--device`.
+pub fn default_app_scorer() -> anyhow::Result<Scorer> {
     scorer_from(DEFAULT_APP_MODEL)
 }
 
-fn scorer_from(bytes: &[u8]) -> tnt_nn::Result<Scorer> {
-    let device = tnt_nn::cpu_device();
+fn scorer_from(bytes: &[u8]) -> anyhow::Result<Scorer> {
+    let device = crate::device::get()?;
     let model = tnt_nn::TrackletNet::from_bytes(bytes, &device)?;
     Ok(Scorer::new(model, device))
 }

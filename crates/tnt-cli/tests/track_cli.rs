@@ -232,6 +232,64 @@ fn edge_cases_end_cleanly() {
 }
 
 #[test]
+fn device_option_runs_on_the_cpu_and_names_what_a_gpu_needs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut det = String::new();
+    for f in 1..=30 {
+        det.push_str(&format!("{f},-1,{},100,20,40,0.9\n", 10 + 2 * f));
+        det.push_str(&format!("{f},-1,{},300,20,40,0.9\n", 400 - 3 * f));
+    }
+    let s = write_seq(&dir.path().join("dev"), 30, &det);
+    // TrackletNet scoring on the explicit CPU device writes what the default device writes.
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    track(&s, &a)
+        .args(["--set", "cost=\"trackletnet\""])
+        .assert()
+        .success();
+    tnt()
+        .args(["--device", "cpu", "track"])
+        .arg(&s)
+        .arg("--out")
+        .arg(&b)
+        .args(["--set", "cost=\"trackletnet\""])
+        .assert()
+        .success();
+    let ta = std::fs::read_to_string(a.join("SEQ.txt")).unwrap();
+    assert_eq!(ta, std::fs::read_to_string(b.join("SEQ.txt")).unwrap());
+    assert_eq!(ta.lines().count(), 60);
+    // An unknown device name is refused with the accepted forms.
+    let o = tnt()
+        .args(["--device", "tpu", "track"])
+        .arg(&s)
+        .arg("--out")
+        .arg(dir.path().join("c"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("expected `cpu`, `cuda` or `cuda:N`"));
+    // Without the `cuda` feature a GPU is refused up front, whatever the command, and nothing is
+    // written.
+    if !cfg!(feature = "cuda") {
+        let out = dir.path().join("d");
+        let o = tnt()
+            .args(["--device", "cuda:1", "track"])
+            .arg(&s)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("cuda:1") && err.contains("--features cuda"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
 fn demo_prints_metrics() {
     let dir = tempfile::tempdir().unwrap();
     let o = tnt()

@@ -50,6 +50,9 @@ pub enum NnError {
     /// A pair batch does not match the network (row count, window) or is internally inconsistent.
     #[error("bad pair batch: {0}")]
     Batch(String),
+    /// The requested device is unknown, not built in, or not usable.
+    #[error("{0}")]
+    Device(String),
 }
 
 /// Result alias of the crate.

@@ -23,13 +23,14 @@
 //! input channels [features..., mask1, mask2]; FC weights `[in, out]`.
 //!
 //! burn 0.22 tensors carry no backend type parameter: the [`burn::tensor::Device`] picks the
-//! backend at run time ([`cpu_device`], or `cuda_device` with the `cuda` feature), so
+//! backend at run time ([`cpu_device`], or [`open_device`] with a [`DeviceSpec`]; CUDA needs the `cuda` feature), so
 //! [`TrackletNet`] is a plain (non-generic) burn `Module`.
 #![warn(missing_docs)]
 
 mod batch;
 mod bench;
 mod config;
+mod device;
 mod error;
 mod io;
 mod model;
@@ -41,6 +42,7 @@ mod train;
 pub use batch::PairBatch;
 pub use bench::{bench_pairs_per_second, bench_train_step_seconds};
 pub use config::{Init, TrackletNetConfig};
+pub use device::{open as open_device, DeviceSpec, CUDA_BUILT};
 pub use error::{NnError, Result};
 pub use io::{load, read_config, CONFIG_KEY, FORMAT, FORMAT_KEY};
 pub use model::{Branch, Dense, TimeConv, TrackletNet};
@@ -55,10 +57,4 @@ pub use burn;
 /// burn's flex CPU device (multi-threaded through burn's rayon pool).
 pub fn cpu_device() -> burn::tensor::Device {
     burn::tensor::Device::flex()
-}
-
-/// burn's CUDA device `index` (feature `cuda`).
-#[cfg(feature = "cuda")]
-pub fn cuda_device(index: usize) -> burn::tensor::Device {
-    burn::tensor::Device::cuda(index)
 }

@@ -51,12 +51,14 @@ impl Embedder {
         Self::with_backend(weights, device, !burn_only)
     }
 
-    /// An embedder that uses the bf16 CPU network if `fast` and the CPU supports it, else burn.
+    /// An embedder that uses the bf16 CPU network if `fast`, `device` is the CPU and the CPU
+    /// supports it, else burn on `device`.
     pub fn with_backend(
         weights: &ReidWeights,
         device: &burn::tensor::Device,
         fast: bool,
     ) -> Embedder {
+        let fast = fast && *device == crate::cpu_device();
         let _ = fast;
         Embedder {
             net: ReidNet::new(weights, device),
