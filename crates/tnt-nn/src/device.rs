@@ -57,15 +57,19 @@ impl fmt::Display for DeviceSpec {
 /// True when this build includes burn's CUDA backend (feature `cuda`).
 pub const CUDA_BUILT: bool = cfg!(feature = "cuda");
 
-/// Opens `spec` and proves it works with a tiny computation, so a missing driver or GPU is an
-/// error naming the device rather than a panic deep inside the first batch.
+/// Opens `spec`; a GPU is first proved to work with a tiny computation, so a missing driver or
+/// GPU is an error naming the device rather than a panic deep inside the first batch (open a GPU
+/// before other threads start: the probe silences the panic hook while it runs).
 pub fn open(spec: DeviceSpec) -> Result<Device> {
-    let device = match spec {
-        DeviceSpec::Cpu => crate::cpu_device(),
-        DeviceSpec::Cuda(index) => cuda(index)?,
-    };
-    probe(&device).map_err(|why| NnError::Device(format!("device {spec} is not usable: {why}")))?;
-    Ok(device)
+    match spec {
+        DeviceSpec::Cpu => Ok(crate::cpu_device()),
+        DeviceSpec::Cuda(index) => {
+            let device = cuda(index)?;
+            probe(&device)
+                .map_err(|why| NnError::Device(format!("device {spec} is not usable: {why}")))?;
+            Ok(device)
+        }
+    }
 }
 
 #[cfg(feature = "cuda")]
@@ -81,7 +85,8 @@ fn cuda(index: usize) -> Result<Device> {
     )))
 }
 
-/// Runs 2 + 3 on `device` and checks the answer; a backend panic becomes its message.
+/// Runs 2 + 3 on `device` and checks the answer; a backend panic becomes its message. The panic
+/// hook is swapped out meanwhile, so open a GPU before other threads start.
 fn probe(device: &Device) -> std::result::Result<(), String> {
     let dev = device.clone();
     let run = move || -> std::result::Result<f32, String> {
@@ -128,6 +133,7 @@ mod tests {
     #[test]
     fn cpu_opens_and_cuda_needs_the_feature() {
         assert!(open(DeviceSpec::Cpu).is_ok());
+        assert!(probe(&crate::cpu_device()).is_ok());
         if !CUDA_BUILT {
             let e = open(DeviceSpec::Cuda(0)).unwrap_err().to_string();
             assert!(e.contains("--features cuda"), "{e}");
