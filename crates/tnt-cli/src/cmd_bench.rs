@@ -198,8 +198,13 @@ pub struct BenchNetArgs {
 fn bench_net(a: BenchNetArgs) -> Result<()> {
     let device = crate::device::get()?;
     println!(
-        "tnt bench trackletnet: device {}, batch {}, {} timed passes, {} threads",
+        "tnt bench trackletnet: device {} (CUDA {}), batch {}, {} timed passes, {} threads",
         crate::device::spec(),
+        if tnt_nn::CUDA_BUILT {
+            "built in"
+        } else {
+            "not built"
+        },
         a.batch,
         a.passes,
         rayon::current_num_threads()
