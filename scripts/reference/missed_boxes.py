@@ -18,11 +18,11 @@ where it lies in its own gt track:
     unlinked  between two matched frames held by different tracker ids, or by one id with no
               box here (a link the tracker missed or got wrong)
 
-and flagged `+det` when a public detection covers it (IoU >= 0.5): a box the tracker dropped.
+and flagged `+det` when a public detection covers it (IoU >= 0.5; that detection may have gone to
+a neighbour).
 Printed per sequence and in total, with the share of each class whose gt visibility is < 0.3.
 """
 import collections
-import configparser
 import glob
 import os
 import sys
@@ -30,37 +30,31 @@ import sys
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _common import read_seqinfo  # noqa: E402
+from make_expectations import split_range  # noqa: E402
+from oracle_linking import iou, load_gt  # noqa: E402
+
 
 def iou_matrix(a, b):
     """IoU of every box of a (n x 4: x, y, w, h) with every box of b (m x 4)."""
-    ax2, ay2 = a[:, 0] + a[:, 2], a[:, 1] + a[:, 3]
-    bx2, by2 = b[:, 0] + b[:, 2], b[:, 1] + b[:, 3]
-    iw = np.clip(np.minimum(ax2[:, None], bx2[None]) - np.maximum(a[:, None, 0], b[None, :, 0]), 0, None)
-    ih = np.clip(np.minimum(ay2[:, None], by2[None]) - np.maximum(a[:, None, 1], b[None, :, 1]), 0, None)
-    inter = iw * ih
-    return inter / (a[:, 2:].prod(1)[:, None] + b[:, 2:].prod(1)[None] - inter)
+    return np.array([iou(r, b) for r in a]).reshape(len(a), len(b))
 
 
-def frames_of(seq_dir, which):
-    """The frame range scored for `which` (all, first-half, second-half)."""
-    info = configparser.ConfigParser()
-    info.read(os.path.join(seq_dir, "seqinfo.ini"))
-    n = int(info["Sequence"]["seqLength"])
-    half = n // 2
-    return {"all": (1, n), "first-half": (1, half), "second-half": (half + 1, n)}[which]
-
-
-def load(path, lo, hi):
-    rows = np.loadtxt(path, delimiter=",", ndmin=2) if os.path.getsize(path) else np.zeros((0, 9))
+def in_frames(rows, lo, hi):
     return rows[(rows[:, 0] >= lo) & (rows[:, 0] <= hi)]
 
 
-def classify(seq_dir, trk_file, which):
-    lo, hi = frames_of(seq_dir, which)
-    gt = load(os.path.join(seq_dir, "gt", "gt.txt"), lo, hi)
-    gt = gt[(gt[:, 6] == 1) & (gt[:, 7] == 1)]
-    det = load(os.path.join(seq_dir, "det", "det.txt"), lo, hi)
-    trk = load(trk_file, lo, hi)
+def load(path):
+    return np.loadtxt(path, delimiter=",", ndmin=2) if os.path.getsize(path) else np.zeros((0, 9))
+
+
+def classify(gt_root, seq, trk_file, which):
+    seq_dir = os.path.join(gt_root, seq)
+    lo, hi = split_range(which, int(read_seqinfo(seq_dir)["seqLength"]))
+    gt = in_frames(load_gt(gt_root, seq), lo, hi)
+    det = in_frames(load(os.path.join(seq_dir, "det", "det.txt")), lo, hi)
+    trk = in_frames(load(trk_file), lo, hi)
     by = lambda rows: {f: rows[rows[:, 0] == f] for f in np.unique(rows[:, 0])}
     T, D = by(trk), by(det)
     # (frame, gt id) -> (matched tracker id or None, covered by a detection, visibility)
@@ -114,10 +108,9 @@ def main():
     order += [o + "+det" for o in order]
     for trk_file in sorted(glob.glob(os.path.join(trk_dir, "*.txt"))):
         seq = os.path.basename(trk_file)[:-4]
-        seq_dir = os.path.join(gt_root, seq)
-        if not os.path.isdir(os.path.join(seq_dir, "gt")):
+        if not os.path.isdir(os.path.join(gt_root, seq, "gt")):
             continue
-        c, low, n = classify(seq_dir, trk_file, which)
+        c, low, n = classify(gt_root, seq, trk_file, which)
         total.update(c)
         total_low.update(low)
         total_gt += n

@@ -86,14 +86,12 @@ fn main() -> std::process::ExitCode {
     device::set(cli.device);
     // A GPU that was asked for is opened (and probed) up front, so a build without CUDA or a
     // machine without a driver fails at once, whatever the command.
-    if cli.device.is_gpu() {
-        if let Err(e) = device::get() {
-            eprintln!("error: {e:#}");
-            return std::process::ExitCode::from(2);
-        }
-        tracing::info!("networks run on {}", cli.device);
-    }
-    let result = match cli.cmd {
+    let ready = if cli.device.is_gpu() {
+        device::get().map(|_| tracing::info!("networks run on {}", cli.device))
+    } else {
+        Ok(())
+    };
+    let result = ready.and_then(|()| match cli.cmd {
         Cmd::Demo(a) => cmd_demo::run(a),
         Cmd::Track(a) => cmd_track::run(a),
         Cmd::Train(a) => cmd_train::run(a),
@@ -103,7 +101,7 @@ fn main() -> std::process::ExitCode {
         Cmd::Render(a) => cmd_render::run(a),
         Cmd::Synth(c) => cmd_synth::run(c),
         Cmd::Bench(b) => cmd_bench::run(b),
-    };
+    });
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
