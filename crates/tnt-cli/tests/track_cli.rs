@@ -80,7 +80,15 @@ fn real_sequences_stay_above_a_floor_and_runs_are_deterministic() {
 
 /// `tnt track <seq> --out <out>`, to which a test adds options.
 fn track(seq: &Path, out: &Path) -> assert_cmd::Command {
+    track_on(None, seq, out)
+}
+
+/// `tnt [--device D] track SEQ --out OUT`, the device given before the subcommand as users write it.
+fn track_on(device: Option<&str>, seq: &Path, out: &Path) -> assert_cmd::Command {
     let mut c = tnt();
+    if let Some(d) = device {
+        c.args(["--device", d]);
+    }
     c.arg("track").arg(seq).arg("--out").arg(out);
     c
 }
@@ -208,23 +216,13 @@ fn edge_cases_end_cleanly() {
     );
     // Bad detections: a clear error.
     let s = write_seq(&dir.path().join("bad"), 5, "1,-1,10,10,0,40,0.9\n");
-    let o = tnt()
-        .arg("track")
-        .arg(&s)
-        .arg("--out")
-        .arg(dir.path().join("o4"))
-        .output()
-        .unwrap();
+    let o = track(&s, &dir.path().join("o4")).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("det.txt:1: box width and height must be > 0")
     );
     // Unknown setting: a clear error.
-    let o = tnt()
-        .arg("track")
-        .arg(&s)
-        .arg("--out")
-        .arg(dir.path().join("o5"))
+    let o = track(&s, &dir.path().join("o5"))
         .args(["--set", "bogus=1"])
         .output()
         .unwrap();
@@ -247,11 +245,7 @@ fn device_option_runs_on_the_cpu_and_names_what_a_gpu_needs() {
         .args(["--set", "cost=\"trackletnet\""])
         .assert()
         .success();
-    tnt()
-        .args(["--device", "cpu", "track"])
-        .arg(&s)
-        .arg("--out")
-        .arg(&b)
+    track_on(Some("cpu"), &s, &b)
         .args(["--set", "cost=\"trackletnet\""])
         .assert()
         .success();
@@ -259,11 +253,7 @@ fn device_option_runs_on_the_cpu_and_names_what_a_gpu_needs() {
     assert_eq!(ta, std::fs::read_to_string(b.join("SEQ.txt")).unwrap());
     assert_eq!(ta.lines().count(), 60);
     // An unknown device name is refused with the accepted forms.
-    let o = tnt()
-        .args(["--device", "tpu", "track"])
-        .arg(&s)
-        .arg("--out")
-        .arg(dir.path().join("c"))
+    let o = track_on(Some("tpu"), &s, &dir.path().join("c"))
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
@@ -272,13 +262,7 @@ fn device_option_runs_on_the_cpu_and_names_what_a_gpu_needs() {
     // written.
     if !cfg!(feature = "cuda") {
         let out = dir.path().join("d");
-        let o = tnt()
-            .args(["--device", "cuda:1", "track"])
-            .arg(&s)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = track_on(Some("cuda:1"), &s, &out).output().unwrap();
         assert_eq!(o.status.code(), Some(2));
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(
