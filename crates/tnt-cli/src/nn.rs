@@ -89,7 +89,7 @@ impl EdgeScorer for TrackletNetCost {
             .collect();
         let mut costs = Vec::with_capacity(graph.edges.len());
         for chunk in graph.edges.chunks(self.chunk.max(1)) {
-            let mut w = WindowBatch::with_relative(4 + d, cfg.window, cfg.relative_rows);
+            let mut w = WindowBatch::with_relative(cfg.rows(), cfg.window, cfg.relative_rows);
             for &e in chunk {
                 let (a, b) = window_order(tracklets, e);
                 w.push(&feats[a], &feats[b], Placement::Inference, None);

@@ -17,11 +17,10 @@ pub fn bench_pairs_per_second(
     n: usize,
     device: &Device,
 ) -> f64 {
-    let device = device.clone();
-    let model = TrackletNet::new(config, &device, 1).expect("valid config");
+    let model = TrackletNet::new(config, device, 1).expect("valid config");
     let data = PairBatch::synthetic(batch, config.appearance_rows, config.window, 2);
     let run = || {
-        let (f, m) = batch_tensors(&data, 0, data.b, &device);
+        let (f, m) = batch_tensors(&data, 0, data.b, device);
         let _ = model.forward(f, m).into_data();
     };
     run();
