@@ -59,6 +59,8 @@ impl Embedder {
         fast: bool,
     ) -> Embedder {
         let fast = fast && *device == crate::cpu_device();
+        // The bf16 network exists only on x86_64; elsewhere `fast` has nothing to pick.
+        #[cfg(not(target_arch = "x86_64"))]
         let _ = fast;
         Embedder {
             net: ReidNet::new(weights, device),
