@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-# usage: botsort_cmc.py SEQ DETFILE FIRST LAST OUT_DIR [--cmc sof|orb|ecc|sift|none] [--config yaml|class] [--score-norm auto|rank|max|none]
+# usage: botsort_cmc.py SEQ DETFILE FIRST LAST OUT_DIR [--cmc sof|orb|ecc|sift|none] [--config yaml|class] [--score-norm auto|rank|max|none] [--no-images]
 #   (throw-away venv, python 3.11: boxmot==25.0.0 installed with --no-deps, plus numpy==2.4.6 opencv-python==4.14.0.94
 #    scipy==1.17.1 lapx==0.11.1 rich==15.0.0 PyYAML==6.0.4 torch==2.15.0; torch is imported by boxmot but never
 #    runs here: ReID is off)
@@ -32,7 +32,11 @@ ap.add_argument('--cmc', default=None, choices=['sof', 'orb', 'ecc', 'sift', 'no
                 help="CMC method (default: the config's, sof for --config yaml)")
 ap.add_argument('--config', default='yaml', choices=['yaml', 'class'])
 ap.add_argument('--score-norm', default='auto', choices=['auto', 'rank', 'max', 'none'])
+ap.add_argument('--no-images', action='store_true',
+                help='for sequences without frames (MOT17 here): pass a black frame; needs --cmc none')
 a = ap.parse_args()
+if a.no_images and a.cmc != 'none':
+    sys.exit('--no-images needs --cmc none: camera-motion compensation reads the frames')
 
 seq = a.seq.rstrip('/')
 name = os.path.basename(seq)
@@ -73,11 +77,12 @@ print('BotSort config=%s cmc=%s score_norm=%s frame_rate=%d buffer=%d high=%.3f 
       % (a.config, cmc_desc, norm, kw['frame_rate'], tracker.max_time_lost, tracker.track_high_thresh,
          tracker.track_low_thresh, tracker.new_track_thresh, tracker.match_thresh), file=sys.stderr)
 
+blank = np.zeros((H, W, 3), dtype=np.uint8)
 rows = []
 t0 = time.time()
 n = 0
 for f in range(a.first, a.last + 1):
-    img = cv2.imread(os.path.join(seq, im_dir, '%06d%s' % (f, im_ext)))
+    img = blank if a.no_images else cv2.imread(os.path.join(seq, im_dir, '%06d%s' % (f, im_ext)))
     if img is None:
         sys.exit('missing image for frame %d' % f)
     fd = d[d[:, 0] == f]
@@ -96,5 +101,5 @@ os.makedirs(a.out_dir, exist_ok=True)
 with open(os.path.join(a.out_dir, name + '.txt'), 'w') as fh:
     for f, i, x, y, w, h in rows:
         fh.write('%d,%d,%.2f,%.2f,%.2f,%.2f,1,-1,-1,-1\n' % (f, i, x, y, w, h))
-print('%s: %d frames, %d boxes, %d ids, %.2f s, %.1f frames/s (image reading included)'
+print('%s: %d frames, %d boxes, %d ids, %.2f s, %.1f frames/s (image reading included, if any)'
       % (name, n, len(rows), len({r[1] for r in rows}), dt, n / dt if dt > 0 else float('inf')))
