@@ -40,6 +40,12 @@ def seq_dir(benchmark, seq):
     return os.path.join(BENCHMARKS[benchmark][0], seq)
 
 
+def split_frames(seq_length, split):
+    """The 1-based frame range (first, last) of a split in SPLITS (halves as in tnt: floor(L/2))."""
+    h = seq_length // 2
+    return {"all": (1, seq_length), "first-half": (1, h), "second-half": (h + 1, seq_length)}[split]
+
+
 def read_seqinfo(path_to_seq_dir):
     """Return the [Sequence] section of seqinfo.ini as a dict of strings."""
     ini = configparser.ConfigParser()

@@ -13,7 +13,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import read_seqinfo  # noqa: E402
+from _common import read_seqinfo, split_frames  # noqa: E402
 from run_trackers import run_bytetrack, run_sort  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "data", "MOT17", "train")
@@ -32,9 +32,7 @@ def main():
         total, nfr = 0.0, 0
         for s in seqs:
             d = os.path.join(a.root, s)
-            L = int(read_seqinfo(d)["seqLength"])
-            h = L // 2
-            first, last = {"first-half": (1, h), "second-half": (h + 1, L), "all": (1, L)}[a.half]
+            first, last = split_frames(int(read_seqinfo(d)["seqLength"]), a.half)
             t0 = time.perf_counter()
             rows = fn(d, first, last)
             total += time.perf_counter() - t0

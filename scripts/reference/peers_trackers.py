@@ -16,6 +16,7 @@ reports per frame) and prints each tracker's wall time and frames/s (tracking lo
 parsed beforehand).
 """
 import argparse
+import importlib.metadata
 import os
 import sys
 import time
@@ -25,7 +26,7 @@ import supervision as sv
 import trackers
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import read_seqinfo  # noqa: E402
+from _common import read_seqinfo, split_frames  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "data", "MOT17", "train")
 
@@ -60,11 +61,9 @@ def main():
     for s in seqs:
         d = os.path.join(a.root, s)
         info = read_seqinfo(d)
-        L = int(info["seqLength"])
-        h = L // 2
-        first, last = {"first-half": (1, h), "second-half": (h + 1, L), "all": (1, L)}[a.half]
+        first, last = split_frames(int(info["seqLength"]), a.half)
         data[s] = (float(info["frameRate"]), load_det(os.path.join(d, "det", "det.txt"), first, last))
-    print("trackers", trackers.__version__ if hasattr(trackers, "__version__") else "?")
+    print("trackers", importlib.metadata.version("trackers"))
     for name in a.trackers:
         os.makedirs(os.path.join(a.out, "rf-" + name), exist_ok=True)
         total, nfr = 0.0, 0
