@@ -55,9 +55,5 @@ for r in "${rows[@]}"; do
     cat "$work/log" >&2
     exit 1
   }
-  awk -F, -v name="$name" '
-    NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
-    $2 == "COMBINED" {
-      printf "%-36s %7.2f %7.2f %7.2f %6d\n", name, 100 * $col["HOTA"], 100 * $col["IDF1"], 100 * $col["MOTA"], $col["IDSW"]
-    }' "$work/e.csv"
+  awk -v name="$name" -f scripts/combined_table.awk "$work/e.csv"
 done

@@ -41,17 +41,21 @@ if [ "${BOXMOT:-0}" = 1 ]; then
     python3 -m venv "$dir/venv-boxmot"
     "$dir/venv-boxmot/bin/pip" install -q boxmot==25.0.0
   fi
-  for seq in "$root"/*/; do
-    len=$(sed -n 's/^seqLength *= *//p' "$seq/seqinfo.ini" | tr -d '\r')
-    half=$((len / 2))
-    case $split in
-      first-half) first=1; last=$half ;;
-      second-half) first=$((half + 1)); last=$len ;;
-      *) first=1; last=$len ;;
-    esac
+  # Each sequence's frame range for the split, from _common.split_frames (as the other peers use).
+  "$py" - "$root" "$split" > "$out/ranges" <<'PY'
+import os, sys
+sys.path.insert(0, "scripts/reference")
+from _common import read_seqinfo, split_frames
+root, split = sys.argv[1], sys.argv[2]
+for s in sorted(os.listdir(root)):
+    d = os.path.join(root, s)
+    if os.path.isfile(os.path.join(d, "seqinfo.ini")):
+        print(d, *split_frames(int(read_seqinfo(d)["seqLength"]), split))
+PY
+  while read -r seq first last; do
     "$bpy" scripts/reference/botsort_cmc.py "$seq" det/det.txt "$first" "$last" "$out/boxmot-botsort" \
       --cmc none --no-images >/dev/null 2>&1
-  done
+  done < "$out/ranges"
   names+=(boxmot-botsort)
 fi
 
@@ -60,8 +64,5 @@ args=(--tracker "$out/tnt")
 for n in "${names[@]}"; do args+=(--tracker "$out/$n"); done
 "$tnt" eval --gt "$root" "${args[@]}" --frames "$split" --format csv --out "$out/eval.csv" >/dev/null
 printf 'MOT17 %s, public FRCNN detections, no images\n' "$split"
-printf '%-16s %7s %7s %7s %6s\n' tracker HOTA IDF1 MOTA IDSW
-awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
-  $2 == "COMBINED" {
-    printf "%-16s %7.2f %7.2f %7.2f %6d\n", $1, 100 * $col["HOTA"], 100 * $col["IDF1"], 100 * $col["MOTA"], $col["IDSW"]
-  }' "$out/eval.csv"
+printf '%-36s %7s %7s %7s %6s\n' tracker HOTA IDF1 MOTA IDSW
+awk -f scripts/combined_table.awk "$out/eval.csv"

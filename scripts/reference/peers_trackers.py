@@ -26,7 +26,7 @@ import supervision as sv
 import trackers
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import read_seqinfo, split_frames  # noqa: E402
+from _common import read_seqinfo, result_lines, split_frames  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "data", "MOT17", "train")
 
@@ -77,13 +77,11 @@ def main():
                 res = tr.update(det)
                 for (x1, y1, x2, y2), tid in zip(res.xyxy, res.tracker_id):
                     if tid >= 0 and x2 > x1 and y2 > y1:
-                        rows.append((f, int(tid) + 1, x1, y1, x2 - x1, y2 - y1))
+                        rows.append((f, int(tid) + 1, x1, y1, x2 - x1, y2 - y1, 1.0))
             total += time.perf_counter() - t0
             nfr += len(dets)
-            rows.sort(key=lambda r: (r[0], r[1]))
             with open(os.path.join(a.out, "rf-" + name, s + ".txt"), "w") as fo:
-                for fr, tid, x, y, w, hh in rows:
-                    fo.write("%d,%d,%.2f,%.2f,%.2f,%.2f,1,-1,-1,-1\n" % (fr, tid, x, y, w, hh))
+                fo.write(result_lines(rows))
         print("%-10s %d frames in %.2f s (%.0f frames/s)" % (name, nfr, total, nfr / total))
 
 
