@@ -82,25 +82,23 @@ pub fn associate(
     }
     match matcher {
         Matcher::Greedy => {
-            let mut s = scores.to_vec();
-            loop {
-                let (mut best, mut bi) = (f64::NEG_INFINITY, usize::MAX);
-                for (i, &v) in s.iter().enumerate() {
-                    if v > best {
-                        best = v;
-                        bi = i;
-                    }
-                }
-                if bi == usize::MAX || best < thresh {
-                    break;
-                }
-                let (r, c) = (bi / nc, bi % nc);
-                out.push((r, c));
-                for j in 0..nc {
-                    s[r * nc + j] = f64::NEG_INFINITY;
-                }
-                for i in 0..nr {
-                    s[i * nc + c] = f64::NEG_INFINITY;
+            // Global-max greedy: the candidates above the threshold in descending score (ties by
+            // position in the matrix), each taken when neither its row nor its column is. This is
+            // the repeated whole-matrix arg-max of the original, in O(k log k) for k candidates.
+            let mut cand: Vec<(f64, usize)> = scores
+                .iter()
+                .enumerate()
+                .filter(|&(_, &v)| v > f64::NEG_INFINITY && v >= thresh)
+                .map(|(i, &v)| (v, i))
+                .collect();
+            cand.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            let (mut row_used, mut col_used) = (vec![false; nr], vec![false; nc]);
+            for (_, i) in cand {
+                let (r, c) = (i / nc, i % nc);
+                if !row_used[r] && !col_used[c] {
+                    row_used[r] = true;
+                    col_used[c] = true;
+                    out.push((r, c));
                 }
             }
         }
@@ -170,8 +168,8 @@ pub fn generate(
 ) -> Vec<Tracklet> {
     let mut done: Vec<Tracklet> = Vec::new();
     let mut active: Vec<Tracklet> = Vec::new();
-    let mut scores = Vec::new();
-    let mut preds = Vec::new();
+    let (mut scores, mut preds, mut next) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut taken, mut det_of) = (Vec::new(), Vec::new());
     for f in 1..=len {
         let cur = &dets[off[f as usize]..off[f as usize + 1]];
         preds.clear();
@@ -199,10 +197,11 @@ pub fn generate(
             cfg.matcher,
         );
         drop_contested(&mut matches, &scores, cur.len(), cfg);
-        let mut taken = vec![false; cur.len()];
-        let mut next = Vec::with_capacity(cur.len());
+        taken.clear();
+        taken.resize(cur.len(), false);
         // The detection each active tracklet continues with, if any.
-        let mut det_of: Vec<Option<usize>> = vec![None; active.len()];
+        det_of.clear();
+        det_of.resize(active.len(), None);
         for &(ti, di) in &matches {
             det_of[ti] = Some(di);
             taken[di] = true;
@@ -228,7 +227,7 @@ pub fn generate(
                 });
             }
         }
-        active = next;
+        std::mem::swap(&mut active, &mut next);
     }
     done.extend(active);
     done.retain(|t| t.len() >= cfg.min_len || t.max_score() >= cfg.min_len_score);
@@ -317,6 +316,46 @@ mod tests {
         };
         assert_eq!(run(false), 2, "an uncontested weak match is kept");
         assert_eq!(run(true), 1, "a contested weak match ends the tracklet");
+    }
+
+    /// The original's greedy: repeated arg-max over the whole matrix (first index on ties).
+    fn greedy_by_scan(scores: &[f64], nr: usize, nc: usize, thresh: f64) -> Vec<(usize, usize)> {
+        let (mut s, mut out) = (scores.to_vec(), Vec::new());
+        loop {
+            let (mut best, mut bi) = (f64::NEG_INFINITY, usize::MAX);
+            for (i, &v) in s.iter().enumerate() {
+                if v > best {
+                    (best, bi) = (v, i);
+                }
+            }
+            if bi == usize::MAX || best < thresh {
+                break;
+            }
+            let (r, c) = (bi / nc, bi % nc);
+            out.push((r, c));
+            (0..nc).for_each(|j| s[r * nc + j] = f64::NEG_INFINITY);
+            (0..nr).for_each(|i| s[i * nc + c] = f64::NEG_INFINITY);
+        }
+        out.sort_unstable();
+        out
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn greedy_equals_the_whole_matrix_scan(
+            nr in 1usize..9,
+            nc in 1usize..9,
+            // Coarse values, so that ties are common.
+            cells in proptest::collection::vec(0u8..6, 64),
+            thresh in 0u8..6,
+        ) {
+            let s: Vec<f64> = cells[..nr * nc].iter().map(|&v| v as f64 / 5.0).collect();
+            let t = thresh as f64 / 5.0;
+            proptest::prop_assert_eq!(
+                associate(&s, nr, nc, t, Matcher::Greedy),
+                greedy_by_scan(&s, nr, nc, t)
+            );
+        }
     }
 
     #[test]
