@@ -38,30 +38,26 @@ fn parse_fields(
     max_fields: usize,
     out: &mut Vec<f64>,
 ) -> Result<(), LineError> {
-    let comma = line.contains(',');
-    let mut push = |i: usize, tok: &str| -> Result<(), LineError> {
-        if i >= max_fields {
-            return Ok(());
-        }
-        out.push(parse_number(tok, i, names)?);
-        Ok(())
-    };
-    let mut n = 0;
-    if comma {
-        let mut parts = line.split(',').peekable();
-        while let Some(tok) = parts.next() {
-            let tok = tok.trim();
+    let bytes = line.as_bytes();
+    if bytes.contains(&b',') {
+        let mut start = 0;
+        // Fields past `max_fields` are ignored unread, as they are unused.
+        for n in 0..max_fields {
+            let end = bytes[start..].iter().position(|&b| b == b',');
+            let tok = line[start..end.map_or(bytes.len(), |e| start + e)].trim();
             // A trailing delimiter leaves one empty last field; TrackEval drops it too.
-            if tok.is_empty() && parts.peek().is_none() {
+            if end.is_none() && tok.is_empty() {
                 break;
             }
-            push(n, tok)?;
-            n += 1;
+            out.push(parse_number(tok, n, names)?);
+            match end {
+                Some(e) => start += e + 1,
+                None => break,
+            }
         }
     } else {
-        for tok in line.split_ascii_whitespace() {
-            push(n, tok)?;
-            n += 1;
+        for (n, tok) in line.split_ascii_whitespace().take(max_fields).enumerate() {
+            out.push(parse_number(tok, n, names)?);
         }
     }
     Ok(())
@@ -95,6 +91,9 @@ fn parse_number(tok: &str, i: usize, names: ColumnNames) -> Result<f64, LineErro
         let v = v as f64;
         return Ok(if neg { -v } else { v });
     }
+    if let Some(v) = plain_decimal(digits) {
+        return Ok(if neg { -v } else { v });
+    }
     match tok.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(LineError::NonFinite {
@@ -108,6 +107,29 @@ fn parse_number(tok: &str, i: usize, names: ColumnNames) -> Result<f64, LineErro
             field: clip(tok),
         }),
     }
+}
+
+/// The value of `int.frac` (ASCII digits on both sides, at most 15 in all), or None for any other
+/// form. Exact, not approximate: below 2^53 the digits are an exact f64, so is 10^k for k <= 22,
+/// and one IEEE division of two exact values is the correctly rounded quotient (Clinger's fast
+/// path), the same number `str::parse` and Python's `float()` give.
+fn plain_decimal(digits: &[u8]) -> Option<f64> {
+    const POW10: [f64; 16] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+    ];
+    let dot = digits.iter().position(|&b| b == b'.')?;
+    let (int, frac) = (&digits[..dot], &digits[dot + 1..]);
+    if int.is_empty() || frac.is_empty() || int.len() + frac.len() > 15 {
+        return None;
+    }
+    let mut m: u64 = 0;
+    for &d in int.iter().chain(frac) {
+        if !d.is_ascii_digit() {
+            return None;
+        }
+        m = m * 10 + (d - b'0') as u64;
+    }
+    Some(m as f64 / POW10[frac.len()])
 }
 
 /// Converts a parsed field to a whole number, or says which column is not one.
@@ -160,6 +182,34 @@ mod tests {
     fn numbers_match_python_float() {
         let v = rows("0.1,-12.345678901234567,1e3,+7,-0").unwrap();
         assert_eq!(v[0], vec![0.1, -12.345678901234567, 1000.0, 7.0, -0.0]);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_decimal_fast_path_is_exact(
+            int in "[0-9]{1,9}",
+            frac in "[0-9]{1,9}",
+            neg in proptest::bool::ANY,
+        ) {
+            let tok = format!("{}{int}.{frac}", if neg { "-" } else { "" });
+            let want: f64 = tok.parse().unwrap();
+            let got = parse_number(&tok, 0, N).unwrap();
+            proptest::prop_assert_eq!(got.to_bits(), want.to_bits(), "{}", tok);
+        }
+
+        #[test]
+        fn fields_beyond_the_limit_are_ignored(
+            cells in proptest::collection::vec(-1000i32..1000, 1..12),
+            limit in 1usize..12,
+            comma in proptest::bool::ANY,
+        ) {
+            let sep = if comma { "," } else { " " };
+            let line: Vec<String> = cells.iter().map(|c| format!("{}.{:02}", c, c.unsigned_abs() % 100)).collect();
+            let mut out = Vec::new();
+            parse_fields(&line.join(sep), N, limit, &mut out).unwrap();
+            let want: Vec<f64> = line.iter().take(limit).map(|t| t.parse().unwrap()).collect();
+            proptest::prop_assert_eq!(out, want);
+        }
     }
 
     #[test]
