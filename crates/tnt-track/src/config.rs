@@ -155,6 +155,10 @@ pub struct TrackerConfig {
     /// Frames to extend every trajectory beyond its first and last box, at constant velocity
     /// (MOT17 ground truth goes on through occlusions; 2 tuned on the MOT17 first halves; 0 = off).
     pub extend: u32,
+    /// Frames either side whose uncut boxes give a box cut by the image border its full size,
+    /// reaching past the border (MOT ground truth boxes do; detections stop at the edge; 60
+    /// measured on the MOT17 first halves; 0 = off; module `trajectory`).
+    pub border_window: u32,
     /// Longest gap (frames) over which a static camera's trajectories of a person standing still
     /// while hidden are reunited after the linking (beyond `max_gap`; <= `max_gap` disables it;
     /// 450 tuned on the MOT17 first halves; module `reunite`).
@@ -232,6 +236,7 @@ impl Default for TrackerConfig {
             smooth: 2,
             min_track_len: 1,
             extend: 2,
+            border_window: 60,
             reunite_gap: 450,
             reunite_dist: 0.4,
             reunite_speed: 0.02,

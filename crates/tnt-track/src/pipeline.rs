@@ -340,6 +340,9 @@ pub fn track(
             r.bbox = path.to_image(r.frame - shift, &r.bbox);
         }
     }
+    if let (Some(image), true) = (seq.image, cfg.border_window > 0) {
+        crate::trajectory::complete_at_border(&mut records, image, cfg.border_window);
+    }
     stats.trajectories = clusters.len();
     stats.clustering = cstats;
     stats.t_tracklets = (t1 - t0).as_secs_f64();

@@ -73,6 +73,83 @@ pub fn trajectories(
     out
 }
 
+/// A box side within this many pixels of the image's edge counts as cut by it.
+const BORDER_MARGIN: f64 = 2.0;
+
+/// Gives each box that the `w x h` image's border cuts (a side within 2 px of an edge, the
+/// opposite side clear) the median width or height of its trajectory's uncut boxes within
+/// `window` frames, keeping the inner side: the box then reaches past the border, as a MOT ground
+/// truth box of a person partly outside the image does. `records` come trajectory by trajectory,
+/// in frame order (as `trajectories` makes them), in image coordinates.
+pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), window: u32) {
+    let cut = |b: &BBox| {
+        let (l, r) = (b.x <= BORDER_MARGIN, b.x2() >= w - BORDER_MARGIN);
+        let (t, bo) = (b.y <= BORDER_MARGIN, b.y2() >= h - BORDER_MARGIN);
+        [l && !r, r && !l, t && !bo, bo && !t]
+    };
+    let (mut ws, mut hs) = (Vec::new(), Vec::new());
+    let mut start = 0;
+    while start < records.len() {
+        let id = records[start].id;
+        let end = start + records[start..].iter().take_while(|r| r.id == id).count();
+        let run = &mut records[start..end];
+        let uncut: Vec<bool> = run.iter().map(|r| !cut(&r.bbox).contains(&true)).collect();
+        let mut lo = 0;
+        for k in 0..run.len() {
+            let [l, r, t, b] = cut(&run[k].bbox);
+            let f = run[k].frame;
+            while run[lo].frame + window < f {
+                lo += 1;
+            }
+            if uncut[k] {
+                continue;
+            }
+            ws.clear();
+            hs.clear();
+            for (q, u) in run[lo..].iter().zip(&uncut[lo..]) {
+                if q.frame > f + window {
+                    break;
+                }
+                if *u {
+                    ws.push(q.bbox.w);
+                    hs.push(q.bbox.h);
+                }
+            }
+            let (Some(mw), Some(mh)) = (median(&mut ws), median(&mut hs)) else {
+                continue;
+            };
+            let bb = &mut run[k].bbox;
+            if (l || r) && mw > bb.w {
+                if l {
+                    bb.x = bb.x2() - mw;
+                }
+                bb.w = mw;
+            }
+            if (t || b) && mh > bb.h {
+                if t {
+                    bb.y = bb.y2() - mh;
+                }
+                bb.h = mh;
+            }
+        }
+        start = end;
+    }
+}
+
+/// The median of `v` (the mean of the middle two for an even count), or None when empty.
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let n = v.len();
+    v.sort_unstable_by(f64::total_cmp);
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    })
+}
+
 /// Boxes for the `steps` frames after the last present entry of `boxes` (`forward`) or before the
 /// first one (nearest first), moving at the constant velocity between the end box and the box up
 /// to `fit` frames inside; size and score are held. None when fewer than two boxes are present
@@ -164,6 +241,57 @@ pub fn smooth(boxes: &mut [Option<(BBox, f64)>], half: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn boxes_cut_by_the_border_get_their_full_size() {
+        let rec = |frame: u32, id: i64, x: f64, y: f64, w: f64, h: f64| TrackRecord {
+            frame,
+            id,
+            bbox: BBox::new(x, y, w, h),
+            score: 1.0,
+        };
+        let (w, h) = (100.0, 80.0);
+        let mut r = vec![
+            // Trajectory 1 leaves through the right side: 20 wide until cut to 12, then 6.
+            rec(1, 1, 60.0, 10.0, 20.0, 40.0),
+            rec(2, 1, 70.0, 10.0, 20.0, 40.0),
+            rec(3, 1, 76.0, 10.0, 20.0, 40.0),
+            rec(4, 1, 88.0, 10.0, 12.0, 40.0),
+            rec(5, 1, 94.0, 10.0, 6.0, 40.0),
+            // Trajectory 2 enters from the left, cut at frame 1, and is cut by the bottom at 3.
+            rec(1, 2, 0.0, 10.0, 5.0, 30.0),
+            rec(2, 2, 3.0, 10.0, 10.0, 30.0),
+            rec(3, 2, 10.0, 60.0, 10.0, 20.0),
+            // Trajectory 3 is cut in every frame: nothing to take a size from.
+            rec(1, 3, 0.0, 0.0, 4.0, 4.0),
+            rec(2, 3, 0.0, 0.0, 5.0, 5.0),
+        ];
+        let before = r.clone();
+        complete_at_border(&mut r, (w, h), 60);
+        assert_eq!(r[..3], before[..3], "uncut boxes stay");
+        assert_eq!(
+            r[3].bbox,
+            BBox::new(88.0, 10.0, 20.0, 40.0),
+            "the left side is kept"
+        );
+        assert_eq!(r[4].bbox, BBox::new(94.0, 10.0, 20.0, 40.0));
+        assert_eq!(
+            r[5].bbox,
+            BBox::new(-5.0, 10.0, 10.0, 30.0),
+            "the right side is kept"
+        );
+        assert_eq!(
+            r[7].bbox,
+            BBox::new(10.0, 60.0, 10.0, 30.0),
+            "the top is kept"
+        );
+        assert_eq!(r[8..], before[8..]);
+        // A window of 1 frame sees only frame 3's uncut neighbour for frame 4, none for frame 5.
+        let mut r2 = before.clone();
+        complete_at_border(&mut r2, (w, h), 1);
+        assert_eq!(r2[3].bbox.w, 20.0);
+        assert_eq!(r2[4], before[4], "no uncut box within the window");
+    }
 
     #[test]
     fn interpolation_fills_gaps() {
