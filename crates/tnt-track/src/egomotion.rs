@@ -44,7 +44,8 @@ pub struct CameraPath {
     maps: Vec<(f64, f64, f64)>,
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// The median of a non-empty `v` (the mean of the middle two for an even count); sorts `v`.
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     v.sort_unstable_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 {

@@ -1,10 +1,11 @@
 //! Trajectories out (reference section 10): clusters become identities; member boxes are joined,
-//! gaps interpolated linearly, optionally smoothed, extended a few frames at both ends, and written
-//! as MOTChallenge records.
+//! gaps interpolated linearly, optionally smoothed, extended a few frames at both ends, completed
+//! where the image border cuts them, and written as MOTChallenge records.
 
 use tnt_mot::{BBox, TrackRecord};
 
 use crate::config::TrackerConfig;
+use crate::egomotion::median;
 use crate::tracklet::Tracklet;
 
 /// Builds output records from clusters of a run over frames `1..=len`. Frames are in the run's
@@ -87,37 +88,39 @@ pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), windo
         let (t, bo) = (b.y <= BORDER_MARGIN, b.y2() >= h - BORDER_MARGIN);
         [l && !r, r && !l, t && !bo, bo && !t]
     };
-    let (mut ws, mut hs) = (Vec::new(), Vec::new());
+    let (mut ws, mut hs, mut cuts) = (Vec::new(), Vec::new(), Vec::new());
     let mut start = 0;
     while start < records.len() {
         let id = records[start].id;
         let end = start + records[start..].iter().take_while(|r| r.id == id).count();
         let run = &mut records[start..end];
-        let uncut: Vec<bool> = run.iter().map(|r| !cut(&r.bbox).contains(&true)).collect();
+        cuts.clear();
+        cuts.extend(run.iter().map(|r| cut(&r.bbox)));
         let mut lo = 0;
         for k in 0..run.len() {
-            let [l, r, t, b] = cut(&run[k].bbox);
+            let [l, r, t, b] = cuts[k];
             let f = run[k].frame;
             while run[lo].frame + window < f {
                 lo += 1;
             }
-            if uncut[k] {
+            if !(l || r || t || b) {
                 continue;
             }
             ws.clear();
             hs.clear();
-            for (q, u) in run[lo..].iter().zip(&uncut[lo..]) {
+            for (q, c) in run[lo..].iter().zip(&cuts[lo..]) {
                 if q.frame > f + window {
                     break;
                 }
-                if *u {
+                if !c.contains(&true) {
                     ws.push(q.bbox.w);
                     hs.push(q.bbox.h);
                 }
             }
-            let (Some(mw), Some(mh)) = (median(&mut ws), median(&mut hs)) else {
+            if ws.is_empty() {
                 continue;
-            };
+            }
+            let (mw, mh) = (median(&mut ws), median(&mut hs));
             let bb = &mut run[k].bbox;
             if (l || r) && mw > bb.w {
                 if l {
@@ -134,20 +137,6 @@ pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), windo
         }
         start = end;
     }
-}
-
-/// The median of `v` (the mean of the middle two for an even count), or None when empty.
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let n = v.len();
-    v.sort_unstable_by(f64::total_cmp);
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    })
 }
 
 /// Boxes for the `steps` frames after the last present entry of `boxes` (`forward`) or before the
