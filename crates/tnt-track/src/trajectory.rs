@@ -231,6 +231,47 @@ pub fn smooth(boxes: &mut [Option<(BBox, f64)>], half: usize) {
 mod tests {
     use super::*;
 
+    proptest::proptest! {
+        #[test]
+        fn border_completion_only_grows_cut_boxes_inward_sides_kept(
+            boxes in proptest::collection::vec(
+                (0u32..3, 0u32..4, -5.0f64..120.0, -5.0f64..90.0, 1.0f64..60.0, 1.0f64..60.0),
+                0..40,
+            ),
+            window in 0u32..10,
+        ) {
+            // Trajectory by trajectory, frames ascending with repeats and gaps, as the stage expects.
+            let mut recs: Vec<TrackRecord> = boxes
+                .iter()
+                .map(|&(id, step, x, y, w, h)| TrackRecord {
+                    frame: step,
+                    id: id as i64,
+                    bbox: BBox::new(x, y, w, h),
+                    score: 1.0,
+                })
+                .collect();
+            recs.sort_by_key(|r| (r.id, r.frame));
+            let mut frame = 0;
+            for r in recs.iter_mut() {
+                frame += r.frame + 1;
+                r.frame = frame;
+            }
+            let before = recs.clone();
+            complete_at_border(&mut recs, (100.0, 80.0), window);
+            for (a, b) in before.iter().zip(&recs) {
+                let (p, q) = (a.bbox, b.bbox);
+                proptest::prop_assert!(q.w >= p.w && q.h >= p.h);
+                // A grown box keeps one of its sides in each direction where it grew.
+                let same = |u: f64, v: f64| (u - v).abs() < 1e-9;
+                proptest::prop_assert!(q.w == p.w || q.x == p.x || same(q.x2(), p.x2()));
+                proptest::prop_assert!(q.h == p.h || q.y == p.y || same(q.y2(), p.y2()));
+                proptest::prop_assert!((a.frame, a.id) == (b.frame, b.id));
+                let inside = p.x > 2.0 && p.x2() < 98.0 && p.y > 2.0 && p.y2() < 78.0;
+                proptest::prop_assert!(!inside || q == p, "an uncut box changed");
+            }
+        }
+    }
+
     #[test]
     fn boxes_cut_by_the_border_get_their_full_size() {
         let rec = |frame: u32, id: i64, x: f64, y: f64, w: f64, h: f64| TrackRecord {
