@@ -75,7 +75,8 @@ fn clip(tok: &str) -> String {
     s
 }
 
-/// Parses one field exactly as Python's `float()` would (correctly rounded), with a fast path for integers.
+/// Parses one field exactly as Python's `float()` would (correctly rounded), with a fast path for
+/// plain integers and decimals.
 fn parse_number(tok: &str, i: usize, names: ColumnNames) -> Result<f64, LineError> {
     let b = tok.as_bytes();
     let (neg, digits) = match b.first() {
@@ -83,14 +84,6 @@ fn parse_number(tok: &str, i: usize, names: ColumnNames) -> Result<f64, LineErro
         Some(b'+') => (false, &b[1..]),
         _ => (false, b),
     };
-    if !digits.is_empty() && digits.len() <= 15 && digits.iter().all(u8::is_ascii_digit) {
-        let mut v: i64 = 0;
-        for &d in digits {
-            v = v * 10 + (d - b'0') as i64;
-        }
-        let v = v as f64;
-        return Ok(if neg { -v } else { v });
-    }
     if let Some(v) = plain_decimal(digits) {
         return Ok(if neg { -v } else { v });
     }
@@ -109,17 +102,20 @@ fn parse_number(tok: &str, i: usize, names: ColumnNames) -> Result<f64, LineErro
     }
 }
 
-/// The value of `int.frac` (ASCII digits on both sides, at most 15 in all), or None for any other
-/// form. Exact, not approximate: below 2^53 the digits are an exact f64, so is 10^k for k <= 22,
-/// and one IEEE division of two exact values is the correctly rounded quotient (Clinger's fast
-/// path), the same number `str::parse` and Python's `float()` give.
+/// The value of `int` or `int.frac` (ASCII digits, at most 15 in all, at least one on each side of
+/// a dot), or None for any other form. Exact, not approximate: below 2^53 the digits are an exact
+/// f64, so is 10^k for k <= 22, and one IEEE division of two exact values is the correctly rounded
+/// quotient (Clinger's fast path), the same number `str::parse` and Python's `float()` give.
 fn plain_decimal(digits: &[u8]) -> Option<f64> {
     const POW10: [f64; 16] = [
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
     ];
-    let dot = digits.iter().position(|&b| b == b'.')?;
-    let (int, frac) = (&digits[..dot], &digits[dot + 1..]);
-    if int.is_empty() || frac.is_empty() || int.len() + frac.len() > 15 {
+    let (int, frac) = match digits.iter().position(|&b| b == b'.') {
+        Some(dot) if dot > 0 && dot + 1 < digits.len() => (&digits[..dot], &digits[dot + 1..]),
+        Some(_) => return None,
+        None => (digits, &digits[digits.len()..]),
+    };
+    if int.is_empty() || int.len() + frac.len() > 15 {
         return None;
     }
     let mut m: u64 = 0;

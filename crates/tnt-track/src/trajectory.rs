@@ -89,11 +89,7 @@ pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), windo
         [l && !r, r && !l, t && !bo, bo && !t]
     };
     let (mut ws, mut hs, mut cuts) = (Vec::new(), Vec::new(), Vec::new());
-    let mut start = 0;
-    while start < records.len() {
-        let id = records[start].id;
-        let end = start + records[start..].iter().take_while(|r| r.id == id).count();
-        let run = &mut records[start..end];
+    for run in records.chunk_by_mut(|a, b| a.id == b.id) {
         cuts.clear();
         cuts.extend(run.iter().map(|r| cut(&r.bbox)));
         let mut lo = 0;
@@ -135,7 +131,6 @@ pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), windo
                 bb.h = mh;
             }
         }
-        start = end;
     }
 }
 
@@ -240,7 +235,7 @@ mod tests {
             ),
             window in 0u32..10,
         ) {
-            // Trajectory by trajectory, frames ascending with repeats and gaps, as the stage expects.
+            // Trajectory by trajectory, frames ascending with gaps, as the stage expects.
             let mut recs: Vec<TrackRecord> = boxes
                 .iter()
                 .map(|&(id, step, x, y, w, h)| TrackRecord {
