@@ -81,8 +81,9 @@ pub struct TrainArgs {
     /// L2 penalty of the linear model's weights.
     #[arg(long, default_value_t = 1.0)]
     pub l2: f64,
-    /// Added to the linear model's logit after the class-balanced fit: the clustering's prior for
-    /// linking (1.0 tuned on the MOT17 first halves).
+    /// Added to the model's "same object" logit after the class-balanced fit: the clustering's
+    /// prior for linking (1.0 tuned for the linear model on the MOT17 first halves). TrackletNet
+    /// files store it and the tracker adds it to the network's logit.
     #[arg(long, default_value_t = 1.0)]
     pub link_prior: f64,
     /// TOML tracker settings for the tracklets whose edges train `linear`, `appearance` and --edges.
@@ -611,6 +612,8 @@ pub fn run(a: TrainArgs) -> Result<()> {
         other => bail!("--arch {other}: expected fast, paper, linear or appearance"),
     };
     net = override_net(net, &a.net_set)?;
+    net.link_prior = a.link_prior;
+    net.validate()?;
     let mut data = load(&a, &cfg)?;
     let projection = if d > 0 {
         let p = attach_appearance(&a, &mut data, d)?;

@@ -105,15 +105,20 @@ fn write_seq(dir: &Path, len: u32, det: &str) -> PathBuf {
     s
 }
 
-#[test]
-fn graph_output_holds_the_tracklets_their_edge_and_the_chosen_link() {
-    // One object, unseen in frames 15..=24 (original numbering; frames 9..=40 are tracked).
-    let dir = tempfile::tempdir().unwrap();
+/// A 40-frame sequence of one walking object, unseen in frames 15..=24.
+fn gapped_seq(dir: &Path) -> PathBuf {
     let mut det = String::new();
     for f in (1..=40).filter(|f| !(15..25).contains(f)) {
         det.push_str(&format!("{f},-1,{},100,20,40,0.9\n", 10 + 2 * f));
     }
-    let s = write_seq(dir.path(), 40, &det);
+    write_seq(dir, 40, &det)
+}
+
+#[test]
+fn graph_output_holds_the_tracklets_their_edge_and_the_chosen_link() {
+    // One object, unseen in frames 15..=24 (original numbering; frames 9..=40 are tracked).
+    let dir = tempfile::tempdir().unwrap();
+    let s = gapped_seq(dir.path());
     let (out, graph) = (dir.path().join("o"), dir.path().join("g"));
     track(&s, &out)
         .args(["--frames", "9..40", "--graph"])
@@ -145,6 +150,45 @@ fn graph_output_holds_the_tracklets_their_edge_and_the_chosen_link() {
         vec![vec!["0", "0", "1"]],
         "one trajectory of both"
     );
+}
+
+#[test]
+fn a_trackletnet_files_link_prior_shifts_every_edge_cost() {
+    // The built-in network stores link_prior 1.0; copies that differ only there (same-length
+    // header edits) score the one edge of a gapped track, and the costs differ by the priors.
+    let dir = tempfile::tempdir().unwrap();
+    let s = gapped_seq(dir.path());
+    let shipped = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/trackletnet-fast.safetensors"),
+    )
+    .unwrap();
+    // The config is a JSON string inside the JSON header, so its quotes are escaped.
+    let tag = br#"link_prior\":1.0"#;
+    let at = shipped
+        .windows(tag.len())
+        .position(|w| w == tag)
+        .expect("the built-in model stores its link prior");
+    let cost = |prior: &str| -> f64 {
+        let mut bytes = shipped.clone();
+        bytes[at + tag.len() - 3..at + tag.len()].copy_from_slice(prior.as_bytes());
+        let model = dir.path().join(format!("m{prior}.safetensors"));
+        std::fs::write(&model, bytes).unwrap();
+        let graph = dir.path().join(format!("g{prior}"));
+        track(&s, &dir.path().join(format!("o{prior}")))
+            .arg("--model")
+            .arg(&model)
+            .arg("--graph")
+            .arg(&graph)
+            .assert()
+            .success();
+        let text = std::fs::read_to_string(graph.join("SEQ.txt")).unwrap();
+        let edge: Vec<&str> = text.lines().filter(|l| l.starts_with("E ")).collect();
+        assert_eq!(edge.len(), 1, "{text}");
+        edge[0].split(' ').nth(3).unwrap().parse().unwrap()
+    };
+    let (c0, c1, c25) = (cost("0.0"), cost("1.0"), cost("2.5"));
+    assert!((c0 - c1 - 1.0).abs() < 1e-5, "{c0} {c1}");
+    assert!((c0 - c25 - 2.5).abs() < 1e-5, "{c0} {c25}");
 }
 
 #[test]

@@ -49,6 +49,14 @@ pub struct TrackletNetConfig {
     /// instead of image-normalised (the original).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub relative_rows: bool,
+    /// Added to the "same object" logit when the tracker turns scores into edge costs (cost =
+    /// log((1-p)/p) - `link_prior`): the linking prior of a network trained on balanced pairs.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub link_prior: f64,
+}
+
+fn is_zero_f64(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn is_zero(v: &usize) -> bool {
@@ -77,6 +85,7 @@ impl TrackletNetConfig {
             init: Init::He,
             appearance_input: 0,
             relative_rows: false,
+            link_prior: 0.0,
         }
     }
 
@@ -95,6 +104,7 @@ impl TrackletNetConfig {
             init: Init::He,
             appearance_input: 0,
             relative_rows: false,
+            link_prior: 0.0,
         }
     }
 
@@ -167,6 +177,9 @@ impl TrackletNetConfig {
                 "appearance_mean_after {} must be 1, 2 or 3",
                 self.appearance_mean_after
             ));
+        }
+        if !self.link_prior.is_finite() {
+            return bad(format!("link_prior {} must be finite", self.link_prior));
         }
         if self.appearance_input > 0 && self.appearance_rows == 0 {
             return bad(format!(

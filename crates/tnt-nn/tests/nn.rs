@@ -37,6 +37,7 @@ fn tiny(d: usize, shared: bool, mean_after: usize) -> TrackletNetConfig {
         init: Init::He,
         appearance_input: 0,
         relative_rows: false,
+        link_prior: 0.0,
     }
 }
 
@@ -231,6 +232,7 @@ fn save_load_round_trip_is_exact() {
     let dir = tempfile::tempdir().unwrap();
     let relative = TrackletNetConfig {
         relative_rows: true,
+        link_prior: 0.75,
         ..TrackletNetConfig::fast(0)
     };
     for cfg in [tiny(3, true, 1), TrackletNetConfig::fast(2), relative] {
