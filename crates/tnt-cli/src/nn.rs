@@ -51,8 +51,8 @@ pub fn to_pair_batch(w: WindowBatch, labels: bool) -> PairBatch {
     }
 }
 
-/// Edge costs from a TrackletNet model: log((1-p)/p) = logit1 - logit0 per neighbour pair, less the
-/// model's `link_prior`.
+/// Edge costs from a TrackletNet model: log((1-p)/p) = logit1 - logit0 - `link_prior` per
+/// neighbour pair ([`Scorer::score`]).
 pub struct TrackletNetCost {
     /// The loaded network.
     pub scorer: Scorer,
@@ -98,7 +98,7 @@ impl EdgeScorer for TrackletNetCost {
             let scores = scorer
                 .score(&to_pair_batch(w, false))
                 .map_err(|e| e.to_string())?;
-            costs.extend(scores.cost.iter().map(|&c| c as f64 - cfg.link_prior));
+            costs.extend(scores.cost.iter().map(|&c| c as f64));
         }
         Ok(costs)
     }

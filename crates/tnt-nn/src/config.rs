@@ -49,8 +49,9 @@ pub struct TrackletNetConfig {
     /// instead of image-normalised (the original).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub relative_rows: bool,
-    /// Added to the "same object" logit when the tracker turns scores into edge costs (cost =
-    /// log((1-p)/p) - `link_prior`): the linking prior of a network trained on balanced pairs.
+    /// Added to the "same object" logit when the network scores edges ([`crate::Scorer::score`]:
+    /// cost = logit1 - logit0 - `link_prior`): the linking prior of a network trained on balanced
+    /// pairs. Training and its validation read the raw logits.
     #[serde(default, skip_serializing_if = "is_zero_f64")]
     pub link_prior: f64,
 }

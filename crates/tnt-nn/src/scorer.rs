@@ -19,9 +19,10 @@ pub const MAX_ROWS_PER_PASS: usize = 16_384;
 /// Per-pair outputs of a [`Scorer`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scores {
-    /// Connectivity probability p = softmax(logits)[0] (same object).
+    /// Connectivity probability p = sigmoid(-cost) (same object; softmax(logits)[0] for a model
+    /// without a link prior).
     pub prob: Vec<f32>,
-    /// Edge cost log((1-p)/p) = logit1 - logit0 (negative = likely the same object).
+    /// Edge cost log((1-p)/p) = logit1 - logit0 - `link_prior` (negative = likely the same object).
     pub cost: Vec<f32>,
 }
 
@@ -98,15 +99,16 @@ impl Scorer {
         Ok(out)
     }
 
-    /// Connectivity probability and edge cost per pair.
+    /// Connectivity probability and edge cost per pair, with the model's link prior.
     pub fn score(&self, batch: &PairBatch) -> Result<Scores> {
         let logits = self.logits(batch)?;
+        let prior = self.model.config.link_prior as f32;
         let mut s = Scores {
             prob: Vec::with_capacity(batch.b),
             cost: Vec::with_capacity(batch.b),
         };
         for [l0, l1] in logits {
-            let cost = l1 - l0;
+            let cost = l1 - l0 - prior;
             s.prob.push(sigmoid(-cost));
             s.cost.push(cost);
         }
