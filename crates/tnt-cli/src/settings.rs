@@ -7,8 +7,11 @@ use tnt_track::TrackerConfig;
 
 /// Loads the configuration: defaults ← `file` ← `overrides` (each `key=value`, value in TOML syntax).
 pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> {
-    let mut table =
+    let defaults =
         toml::Table::try_from(TrackerConfig::default()).context("serialising defaults")?;
+    let mut table = defaults.clone();
+    // Where each changed setting came from, to name it when its value does not fit.
+    let mut origin: Vec<(String, String)> = Vec::new();
     if let Some(f) = file {
         let text =
             std::fs::read_to_string(f).with_context(|| format!("{}: cannot read", f.display()))?;
@@ -28,6 +31,7 @@ pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> 
                     keys(&table)
                 );
             }
+            origin.push((format!("{}: `{k}`", f.display()), k.clone()));
             table.insert(k, v);
         }
     }
@@ -45,12 +49,34 @@ pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> 
                 .unwrap_or(toml::Value::String(v.trim().into())),
             Err(_) => toml::Value::String(v.trim().into()),
         };
+        origin.push((format!("--set {o}"), k.clone()));
         table.insert(k, value);
     }
-    let cfg: TrackerConfig = toml::Value::Table(table)
-        .try_into()
-        .map_err(|e: toml::de::Error| anyhow!("invalid setting: {}", e.message()))?;
-    Ok(cfg)
+    let parse = |t: toml::Table| -> std::result::Result<TrackerConfig, toml::de::Error> {
+        toml::Value::Table(t).try_into()
+    };
+    parse(table.clone())
+        .map_err(|e| {
+            // Name the first setting whose value alone does not fit its type.
+            for (label, k) in &origin {
+                let mut one = defaults.clone();
+                if let Some(v) = table.get(k) {
+                    one.insert(k.clone(), v.clone());
+                }
+                if let Err(e) = parse(one) {
+                    return anyhow!("{label}: {}", e.message());
+                }
+            }
+            anyhow!("invalid setting: {}", e.message())
+        })
+        .and_then(|cfg| {
+            cfg.validate()
+                .map_err(|e| match origin.iter().find(|(_, k)| k == e.name) {
+                    Some((label, _)) => anyhow!("{label}: {e}"),
+                    None => anyhow!("{e}"),
+                })?;
+            Ok(cfg)
+        })
 }
 
 /// The setting a `--set` key names (trimmed, `-` read as `_`).
@@ -100,11 +126,24 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("unknown setting `nope`"));
-        assert!(load(None, &["iou_thresh=abc".into()]).is_err());
+        let bad = load(None, &["max_gap=30".into(), "iou_thresh=abc".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(bad.starts_with("--set iou_thresh=abc: "), "{bad}");
         let dir = tempfile::tempdir().unwrap();
         let f = dir.path().join("c.toml");
         std::fs::write(&f, "[tracker]\nmax_gap = 30\n").unwrap();
         assert_eq!(load(Some(&f), &[]).unwrap().max_gap, 30);
         assert_eq!(load(Some(&f), &["max_gap=10".into()]).unwrap().max_gap, 10);
+        std::fs::write(&f, "[tracker]\nmax_gap = -3\n").unwrap();
+        let bad = load(Some(&f), &[]).unwrap_err().to_string();
+        assert!(bad.contains("c.toml: `max_gap`: "), "{bad}");
+        let bad = load(None, &["iou_thresh=2".into()])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            bad,
+            "--set iou_thresh=2: setting `iou_thresh` = 2: expected a number in (0, 1]"
+        );
     }
 }

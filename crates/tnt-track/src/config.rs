@@ -201,6 +201,90 @@ pub struct TrackerConfig {
     pub ego_min_explained: f64,
 }
 
+/// A tracker setting whose value is out of its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("setting `{name}` = {value}: expected {expected}")]
+pub struct ConfigError {
+    /// The setting's name (its TOML key).
+    pub name: &'static str,
+    /// The value found, as written.
+    pub value: String,
+    /// What the setting accepts.
+    pub expected: &'static str,
+}
+
+impl TrackerConfig {
+    /// Checks every numeric setting against its range (finite numbers, probabilities in 0..=1,
+    /// positive sizes), so that a typo fails loudly instead of tracking nothing.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        fn check(
+            name: &'static str,
+            v: f64,
+            ok: bool,
+            expected: &'static str,
+        ) -> Result<(), ConfigError> {
+            if v.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(ConfigError {
+                    name,
+                    value: v.to_string(),
+                    expected,
+                })
+            }
+        }
+        let unit = |name, v: f64| check(name, v, (0.0..=1.0).contains(&v), "a number in 0..=1");
+        let nonneg = |name, v: f64| check(name, v, v >= 0.0, "a number >= 0");
+        let finite = |name, v: f64| check(name, v, true, "a finite number");
+        check(
+            "iou_thresh",
+            self.iou_thresh,
+            self.iou_thresh > 0.0 && self.iou_thresh <= 1.0,
+            "a number in (0, 1]",
+        )?;
+        check(
+            "search_radius",
+            self.search_radius,
+            self.search_radius > 0.0,
+            "a number > 0",
+        )?;
+        check(
+            "merge_iou",
+            self.merge_iou,
+            self.merge_iou > 0.0,
+            "a number > 0 (>= 1 disables)",
+        )?;
+        check(
+            "appearance_gate",
+            self.appearance_gate,
+            (-1.0..=1.0).contains(&self.appearance_gate),
+            "a cosine in -1..=1 (0 disables)",
+        )?;
+        unit("rank_floor", self.rank_floor)?;
+        unit("iou_sure", self.iou_sure)?;
+        unit("contest_iou", self.contest_iou)?;
+        unit("overlap_tiou", self.overlap_tiou)?;
+        unit("ego_min_explained", self.ego_min_explained)?;
+        nonneg("appearance_noise", self.appearance_noise)?;
+        nonneg("reunite_dist", self.reunite_dist)?;
+        nonneg("reunite_speed", self.reunite_speed)?;
+        nonneg("reunite_border", self.reunite_border)?;
+        nonneg("ego_deadband", self.ego_deadband)?;
+        finite("det_thresh", self.det_thresh)?;
+        finite("min_len_score", self.min_len_score)?;
+        finite("cost_bias", self.cost_bias)?;
+        finite("edge_offset", self.edge_offset)?;
+        finite("motion_bias", self.motion_bias)?;
+        finite("motion_err_weight", self.motion_err_weight)?;
+        finite("motion_size_weight", self.motion_size_weight)?;
+        finite("motion_gap_weight", self.motion_gap_weight)?;
+        let at_least_one = |name, v: usize| check(name, v as f64, v >= 1, "a whole number >= 1");
+        at_least_one("gate_fit_frames", self.gate_fit_frames)?;
+        at_least_one("batch_size", self.batch_size)?;
+        Ok(())
+    }
+}
+
 impl Default for TrackerConfig {
     fn default() -> Self {
         TrackerConfig {
@@ -255,5 +339,34 @@ impl Default for TrackerConfig {
             ego_smooth: 5,
             ego_min_explained: 0.05,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn validate_accepts_the_defaults_and_names_a_bad_value() {
+        assert_eq!(TrackerConfig::default().validate(), Ok(()));
+        let bad = |f: fn(&mut TrackerConfig)| {
+            let mut c = TrackerConfig::default();
+            f(&mut c);
+            c.validate().unwrap_err().name
+        };
+        assert_eq!(bad(|c| c.iou_thresh = 2.0), "iou_thresh");
+        assert_eq!(bad(|c| c.iou_thresh = 0.0), "iou_thresh");
+        assert_eq!(bad(|c| c.search_radius = f64::NAN), "search_radius");
+        assert_eq!(bad(|c| c.overlap_tiou = -0.1), "overlap_tiou");
+        assert_eq!(bad(|c| c.edge_offset = f64::INFINITY), "edge_offset");
+        assert_eq!(bad(|c| c.batch_size = 0), "batch_size");
+        let c = TrackerConfig {
+            reunite_dist: -1.0,
+            ..TrackerConfig::default()
+        };
+        assert_eq!(
+            c.validate().unwrap_err().to_string(),
+            "setting `reunite_dist` = -1: expected a number >= 0"
+        );
     }
 }

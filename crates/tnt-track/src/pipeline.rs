@@ -272,6 +272,7 @@ pub fn track(
     motion: &dyn MotionModel,
     app_model: Option<&LinearModel>,
 ) -> Result<TrackOutput, String> {
+    cfg.validate().map_err(|e| e.to_string())?;
     let len = seq.last + 1 - seq.first;
     let shift = seq.first - 1;
     let (idx, local) = local_window(seq.detections, seq.first, seq.last);
