@@ -187,8 +187,6 @@ impl Appearance {
         )?;
         bar.finish_and_clear();
         tracing::info!(seq = seq.name(), cached, rows = dets.len(), "embeddings");
-        Ok(Some(
-            Embeddings::new(tnt_reid::DIM, v).map_err(anyhow::Error::msg)?,
-        ))
+        Ok(Some(Embeddings::new(tnt_reid::DIM, v)?))
     }
 }

@@ -294,7 +294,7 @@ fn fit_edge_model<const N: usize>(
         a.frames,
         a.edge_rounds
     );
-    let mut model = LinearModel::fit(&x, &y, a.l2).map_err(anyhow::Error::msg)?;
+    let mut model = LinearModel::fit(&x, &y, a.l2)?;
     model.bias += a.link_prior;
     let val = edge_pool(data, cfg, a.val_frames, 1, a.seed)?;
     let (vx, vy) = edge_matrix(&val, &feat);
@@ -481,8 +481,8 @@ fn attach_appearance(
                 }
             }
         }
-        let all = Embeddings::new(dim, rows).map_err(anyhow::Error::msg)?;
-        let fit = pca(&all, &[], d).map_err(anyhow::Error::msg)?;
+        let all = Embeddings::new(dim, rows)?;
+        let fit = pca(&all, &[], d)?;
         eprintln!(
             "appearance: whitened PCA {dim} -> {d} on {} training gt boxes ({:.1}% of the variance)",
             all.len(),
@@ -547,7 +547,7 @@ fn simulate_rows(
             frames: a.frames.resolve(s.len)?,
         });
     }
-    let st = AppearanceStats::measure(&inputs).map_err(anyhow::Error::msg)?;
+    let st = AppearanceStats::measure(&inputs)?;
     let avg = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     eprintln!(
         "appearance simulated for {} sequences from {} real identities ({} boxes): mean per-row variance \

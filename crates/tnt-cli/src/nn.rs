@@ -7,6 +7,7 @@ use tnt_track::cost::EdgeScorer;
 use tnt_track::graph::{window_order, Graph};
 use tnt_track::tracklet::Tracklet;
 use tnt_track::window::{track_rows, AppearanceRows, Placement, TrackFeatures, WindowBatch};
+use tnt_track::TrackError;
 
 /// The shipped default model (`models/trackletnet-fast.safetensors`), trained by
 /// `tnt train ../shared/data/MOT17/train --arch fast --steps 3000 --decay-steps 1200 --seed 0 --checkpoint-every 3000 --net-set relative_rows=true --edges 0.5 --edge-rounds 4 --out models/trackletnet-fast.safetensors`.
@@ -69,18 +70,18 @@ impl EdgeScorer for TrackletNetCost {
         graph: &Graph,
         image: (f64, f64),
         emb: Option<&Embeddings>,
-    ) -> Result<Vec<f64>, String> {
+    ) -> Result<Vec<f64>, TrackError> {
         let scorer = self.pick(emb.is_some());
         let cfg = scorer.config();
         let d = cfg.appearance_rows;
         let rows = if d > 0 {
             let e = emb.ok_or_else(|| {
-                format!(
+                TrackError::Scorer(format!(
                     "this TrackletNet reads {d} appearance rows per box, but there are no \
                      embeddings (it needs frame images and a re-ID model; or use a location-only model)"
-                )
+                ))
             })?;
-            Some(rows_through(scorer.model().projection(), d, e)?)
+            Some(rows_through(scorer.model().projection(), d, e).map_err(TrackError::Scorer)?)
         } else {
             None
         };
@@ -97,7 +98,7 @@ impl EdgeScorer for TrackletNetCost {
             }
             let scores = scorer
                 .score(&to_pair_batch(w, false))
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| TrackError::Scorer(e.to_string()))?;
             costs.extend(scores.cost.iter().map(|&c| c as f64));
         }
         Ok(costs)

@@ -2,6 +2,7 @@
 //! similarity gate, per-tracklet appearance summaries, and the appearance edge model that stacks
 //! embedding similarities on top of a location edge cost.
 
+use crate::error::TrackError;
 use crate::linear::LinearModel;
 use crate::tracklet::{AppearanceSim, NoAppearance, Tracklet};
 
@@ -31,15 +32,15 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
 
 impl Embeddings {
     /// Wraps `data` (`rows x dim`, row-major); rows are L2-normalised here.
-    pub fn new(dim: usize, mut data: Vec<f32>) -> Result<Embeddings, String> {
+    pub fn new(dim: usize, mut data: Vec<f32>) -> Result<Embeddings, TrackError> {
         if dim == 0 || !data.len().is_multiple_of(dim) {
-            return Err(format!(
-                "{} values are not a whole number of {dim}-d rows",
-                data.len()
-            ));
+            return Err(TrackError::EmbeddingShape {
+                values: data.len(),
+                dim,
+            });
         }
         if data.iter().any(|x| !x.is_finite()) {
-            return Err("embeddings hold a non-finite value".into());
+            return Err(TrackError::EmbeddingNonFinite);
         }
         data.chunks_exact_mut(dim).for_each(normalise);
         Ok(Embeddings { dim, data })
@@ -174,7 +175,7 @@ pub struct Pca {
 
 /// Fits a whitened PCA with `d` components to the rows `idx` of `emb` (all rows if empty).
 /// Component signs are fixed (largest-magnitude entry positive), so the fit is deterministic.
-pub fn pca(emb: &Embeddings, idx: &[usize], d: usize) -> Result<Pca, String> {
+pub fn pca(emb: &Embeddings, idx: &[usize], d: usize) -> Result<Pca, TrackError> {
     let dim = emb.dim();
     let all: Vec<usize>;
     let idx = if idx.is_empty() {
@@ -184,13 +185,13 @@ pub fn pca(emb: &Embeddings, idx: &[usize], d: usize) -> Result<Pca, String> {
         idx
     };
     if d == 0 || d > dim {
-        return Err(format!("cannot keep {d} components of {dim}-d embeddings"));
+        return Err(TrackError::PcaComponents { components: d, dim });
     }
     if idx.len() <= d {
-        return Err(format!(
-            "{} embeddings are too few for {d} principal components",
-            idx.len()
-        ));
+        return Err(TrackError::PcaTooFew {
+            samples: idx.len(),
+            components: d,
+        });
     }
     let n = idx.len();
     let mut mean = vec![0.0f64; dim];

@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 
 use tnt_mot::{Detection, GtRecord};
 
+use crate::error::TrackError;
 use crate::rng::Rng;
 use crate::window::AppearanceRows;
 
@@ -97,10 +98,10 @@ pub fn match_to_gt(dets: &[Detection], gt: &[GtRecord], min_iou: f64) -> Vec<Opt
 
 impl AppearanceStats {
     /// Measures the statistics on real sequences, pooled.
-    pub fn measure(seqs: &[RealRows]) -> Result<AppearanceStats, String> {
+    pub fn measure(seqs: &[RealRows]) -> Result<AppearanceStats, TrackError> {
         let d = seqs.first().map_or(0, |s| s.gt_rows.d);
         if d == 0 || seqs.iter().any(|s| s.gt_rows.d != d || s.det_rows.d != d) {
-            return Err("appearance statistics need rows of one positive size".into());
+            return Err(TrackError::RowSize);
         }
         let mut means: Vec<Vec<f64>> = Vec::new();
         // Sums of dev^2, dev_t*dev_{t+1}, dev_t*dev_{t+2} and their counts, per row.
@@ -156,10 +157,9 @@ impl AppearanceStats {
             }
         }
         if means.len() < 2 || n1 == 0 || n2 == 0 {
-            return Err(format!(
-                "{} identities with tracks of 3+ frames are too few to measure appearance statistics",
-                means.len()
-            ));
+            return Err(TrackError::TooFewIdentities {
+                identities: means.len(),
+            });
         }
         let ids = means.len() as f64;
         let center: Vec<f64> = (0..d)

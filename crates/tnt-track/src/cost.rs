@@ -5,6 +5,7 @@ use rayon::prelude::*;
 
 use crate::appearance::Embeddings;
 use crate::config::TrackerConfig;
+use crate::error::TrackError;
 use crate::graph::{boundary_error, Graph};
 use crate::tracklet::Tracklet;
 
@@ -18,7 +19,7 @@ pub trait EdgeScorer: Sync {
         graph: &Graph,
         image: (f64, f64),
         emb: Option<&Embeddings>,
-    ) -> Result<Vec<f64>, String>;
+    ) -> Result<Vec<f64>, TrackError>;
 
     /// Whether the costs read appearance themselves when embeddings exist (`with_embeddings`);
     /// then no appearance model is stacked on them by default.
@@ -72,7 +73,7 @@ impl EdgeScorer for MotionCost {
         graph: &Graph,
         _image: (f64, f64),
         _emb: Option<&Embeddings>,
-    ) -> Result<Vec<f64>, String> {
+    ) -> Result<Vec<f64>, TrackError> {
         Ok(pairwise(tracklets, graph, |a, b| self.pair(a, b)))
     }
 }

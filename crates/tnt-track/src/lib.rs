@@ -15,6 +15,7 @@ pub mod cost;
 pub mod detections;
 pub mod edges;
 pub mod egomotion;
+pub mod error;
 pub mod graph;
 pub mod linear;
 pub mod links;
@@ -29,4 +30,5 @@ pub mod trajectory;
 pub mod window;
 
 pub use config::TrackerConfig;
+pub use error::TrackError;
 pub use pipeline::{track, CameraSource, RunStats, Sequence, TrackOutput};

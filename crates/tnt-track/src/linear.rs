@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::TrackerConfig;
 use crate::cost::{pairwise, EdgeScorer};
+use crate::error::TrackError;
 use crate::graph::{boundary_error, Graph};
 use crate::motion::line_fit;
 use crate::tracklet::Tracklet;
@@ -127,21 +128,25 @@ impl LinearModel {
     }
 
     /// Checks the vectors' lengths (`n` features) and values.
-    pub fn validate(&self, n: usize) -> Result<(), String> {
+    pub fn validate(&self, n: usize) -> Result<(), TrackError> {
         for (name, v) in [
             ("mean", &self.mean),
             ("std", &self.std),
             ("weights", &self.weights),
         ] {
             if v.len() != n {
-                return Err(format!("`{name}` has {} values, expected {n}", v.len()));
+                return Err(TrackError::ModelLength {
+                    name,
+                    found: v.len(),
+                    expected: n,
+                });
             }
             if v.iter().any(|x| !x.is_finite()) {
-                return Err(format!("`{name}` holds a non-finite value"));
+                return Err(TrackError::ModelNonFinite { name });
             }
         }
         if self.std.iter().any(|&s| s <= 0.0) || !self.bias.is_finite() {
-            return Err("`std` must be positive and `bias` finite".into());
+            return Err(TrackError::ModelScale);
         }
         Ok(())
     }
@@ -152,13 +157,14 @@ impl LinearModel {
         x: &[[f64; N]],
         labels: &[u8],
         l2: f64,
-    ) -> Result<LinearModel, String> {
+    ) -> Result<LinearModel, TrackError> {
         let n = x.len();
         let pos = labels.iter().filter(|&&l| l == 0).count();
         if n == 0 || pos == 0 || pos == n {
-            return Err(format!(
-                "need edges of both classes, got {pos} same-object of {n}"
-            ));
+            return Err(TrackError::OneClass {
+                same: pos,
+                total: n,
+            });
         }
         let mut mean = vec![0.0; N];
         let mut std = vec![0.0; N];
@@ -211,7 +217,7 @@ impl LinearModel {
                 h[i][i] += l2;
             }
             h[0][0] += 1e-9;
-            let step = solve(h, g).ok_or("singular Hessian while fitting the linear edge model")?;
+            let step = solve(h, g).ok_or(TrackError::SingularHessian)?;
             let mut delta: f64 = 0.0;
             for i in 0..d {
                 beta[i] -= step[i];
@@ -274,7 +280,7 @@ impl EdgeScorer for LinearCost {
         graph: &Graph,
         image: (f64, f64),
         _emb: Option<&crate::appearance::Embeddings>,
-    ) -> Result<Vec<f64>, String> {
+    ) -> Result<Vec<f64>, TrackError> {
         Ok(pairwise(tracklets, graph, |a, b| {
             -self.model.logit(&edge_features(a, b, &self.cfg, image.1))
         }))

@@ -14,6 +14,7 @@ use crate::config::{AppStack, Linking, TrackerConfig};
 use crate::cost::EdgeScorer;
 use crate::detections::prepare;
 use crate::egomotion::{CameraPath, Compensated, EgoOptions};
+use crate::error::TrackError;
 use crate::graph::build;
 use crate::linear::LinearModel;
 use crate::motion::{ConstantVelocity, MotionModel};
@@ -271,18 +272,17 @@ pub fn track(
     scorer: &dyn EdgeScorer,
     motion: &dyn MotionModel,
     app_model: Option<&LinearModel>,
-) -> Result<TrackOutput, String> {
-    cfg.validate().map_err(|e| e.to_string())?;
+) -> Result<TrackOutput, TrackError> {
+    cfg.validate()?;
     let len = seq.last + 1 - seq.first;
     let shift = seq.first - 1;
     let (idx, local) = local_window(seq.detections, seq.first, seq.last);
     if let Some(e) = seq.embeddings {
         if e.len() != seq.detections.len() {
-            return Err(format!(
-                "{} embeddings for {} detections",
-                e.len(),
-                seq.detections.len()
-            ));
+            return Err(TrackError::EmbeddingCount {
+                embeddings: e.len(),
+                detections: seq.detections.len(),
+            });
         }
     }
     let emb = seq.embeddings.map(|e| {
