@@ -597,8 +597,43 @@ fn override_net(net: TrackletNetConfig, sets: &[String]) -> Result<TrackletNetCo
     Ok(net)
 }
 
+/// Rejects numeric options outside their range before any data is read.
+fn check_args(a: &TrainArgs) -> Result<()> {
+    let real = |name: &str, v: f64, ok: bool, expected: &str| -> Result<()> {
+        if v.is_finite() && ok {
+            Ok(())
+        } else {
+            bail!("--{name} {v}: expected {expected}")
+        }
+    };
+    real("lr", a.lr, a.lr > 0.0, "a learning rate > 0")?;
+    real("l2", a.l2, a.l2 >= 0.0, "a penalty >= 0")?;
+    real("link-prior", a.link_prior, true, "a finite number")?;
+    for (name, v) in [("edges", a.edges), ("hard-negatives", a.hard_negatives)] {
+        real(name, v, (0.0..=1.0).contains(&v), "a fraction in 0..=1")?;
+    }
+    real(
+        "appearance-noise",
+        a.appearance_noise,
+        a.appearance_noise >= 0.0,
+        "a standard deviation >= 0",
+    )?;
+    for (name, v, least) in [
+        ("steps", a.steps, 1),
+        ("batch", a.batch, 2),
+        ("checkpoint-every", a.checkpoint_every, 1),
+        ("edge-rounds", a.edge_rounds, 1),
+    ] {
+        if v < least {
+            bail!("--{name} {v}: expected a whole number >= {least}");
+        }
+    }
+    Ok(())
+}
+
 /// Runs `tnt train`.
 pub fn run(a: TrainArgs) -> Result<()> {
+    check_args(&a)?;
     let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
     let d = a.appearance_rows;
     if d == 0 && (a.simulate_appearance || a.raw_rows || a.appearance_noise > 0.0) {

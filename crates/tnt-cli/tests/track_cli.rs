@@ -403,3 +403,48 @@ fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
         "{err}"
     );
 }
+
+#[test]
+fn out_of_range_options_and_settings_stop_before_any_work() {
+    let root = shared().join("MOT17/train/MOT17-09-FRCNN");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m.safetensors");
+    for (args, says) in [
+        (
+            vec!["--batch", "0"],
+            "--batch 0: expected a whole number >= 2",
+        ),
+        (vec!["--lr=NaN"], "--lr NaN: expected a learning rate > 0"),
+        (
+            vec!["--edges", "2"],
+            "--edges 2: expected a fraction in 0..=1",
+        ),
+        (
+            vec!["--set", "iou_thresh=2"],
+            "--set iou_thresh=2: setting `iou_thresh` = 2",
+        ),
+    ] {
+        let err = failure_stderr(
+            tnt()
+                .arg("train")
+                .arg(&root)
+                .args(&args)
+                .arg("--out")
+                .arg(&out),
+        );
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote a model");
+    }
+    let err = failure_stderr(
+        tnt()
+            .arg("track")
+            .arg(&root)
+            .args(["--set", "search_radius=-1", "--out"])
+            .arg(dir.path().join("t")),
+    );
+    assert!(
+        err.contains("--set search_radius=-1: setting `search_radius` = -1: expected a number > 0"),
+        "{err}"
+    );
+    assert!(!dir.path().join("t").exists());
+}
