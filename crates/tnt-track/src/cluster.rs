@@ -5,6 +5,8 @@
 //! order, at most `passes` passes. Move costs are incremental: per tracklet, the summed edge cost to
 //! each cluster holding one of its neighbours is kept up to date, so no cluster is ever re-summed.
 
+use tnt_mot::metrics::assign::components;
+
 use crate::config::{Linking, Moves, TrackerConfig};
 use crate::graph::Graph;
 use crate::tracklet::Tracklet;
@@ -400,14 +402,6 @@ pub fn join(
     cluster_from(tr, g, costs, &cfg, init)
 }
 
-fn find(parent: &mut [usize], mut x: usize) -> usize {
-    while parent[x] != x {
-        parent[x] = parent[parent[x]];
-        x = parent[x];
-    }
-    x
-}
-
 /// The least-cost one-to-one links: among the edges of negative cost (the earlier-ending tracklet
 /// also starting earlier), each tracklet gets at most one successor and one predecessor so that the
 /// summed cost is least. Tracklets compete only within connected groups of candidate links, and
@@ -427,48 +421,23 @@ pub fn link_chains(tr: &[Tracklet], g: &Graph, costs: &[f64], max_cells: usize) 
         })
         .filter(|&(a, b, _)| tr[b].start > tr[a].start)
         .collect();
-    // Predecessor a is node a, successor b is node n + b.
-    let mut parent: Vec<usize> = (0..2 * n).collect();
-    for &(a, b, _) in &cand {
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, n + b));
-        if ra != rb {
-            parent[ra.max(rb)] = ra.min(rb);
-        }
-    }
-    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for (k, &(a, _, _)) in cand.iter().enumerate() {
-        groups.entry(find(&mut parent, a)).or_default().push(k);
-    }
+    let ends: Vec<(usize, usize)> = cand.iter().map(|&(a, b, _)| (a, b)).collect();
     let (mut succ, mut pred) = (vec![usize::MAX; n], vec![usize::MAX; n]);
-    let mut row = vec![usize::MAX; n];
-    let mut col = vec![usize::MAX; n];
-    for links in groups.values() {
-        let (mut rows, mut cols) = (Vec::new(), Vec::new());
-        for &k in links {
-            let (a, b, _) = cand[k];
-            if row[a] == usize::MAX {
-                row[a] = rows.len();
-                rows.push(a);
-            }
-            if col[b] == usize::MAX {
-                col[b] = cols.len();
-                cols.push(b);
-            }
-        }
-        let (nr, nc) = (rows.len(), cols.len());
+    for group in components(n, n, &ends) {
+        let links = &group.edges;
+        let (nr, nc) = (group.left.len(), group.right.len());
         let mut solved = false;
         if nr * nc <= max_cells {
             // Cells without a candidate cost 0, the same as leaving both ends unlinked.
             let mut m = vec![0.0f64; nr * nc];
-            for &k in links {
-                let (a, b, c) = cand[k];
-                m[row[a] * nc + col[b]] = c;
+            for (&k, &(r, c)) in links.iter().zip(&group.local) {
+                m[r * nc + c] = cand[k].2;
             }
             if let Ok((ri, ci)) = lsap::solve(nr, nc, &m, false) {
                 for (r, c) in ri.into_iter().zip(ci) {
                     if m[r * nc + c] < 0.0 {
-                        succ[rows[r]] = cols[c];
-                        pred[cols[c]] = rows[r];
+                        succ[group.left[r]] = group.right[c];
+                        pred[group.right[c]] = group.left[r];
                     }
                 }
                 solved = true;
@@ -485,8 +454,6 @@ pub fn link_chains(tr: &[Tracklet], g: &Graph, costs: &[f64], max_cells: usize) 
                 }
             }
         }
-        rows.iter().for_each(|&a| row[a] = usize::MAX);
-        cols.iter().for_each(|&b| col[b] = usize::MAX);
     }
     let mut out = Vec::new();
     for head in (0..n).filter(|&t| pred[t] == usize::MAX) {

@@ -1,4 +1,5 @@
-//! Linear sum assignment with scipy's exact algorithm (and so its tie-breaking), via the `lsap` crate.
+//! Linear sum assignment with scipy's exact algorithm (and so its tie-breaking), via the `lsap` crate,
+//! and the connected components that split a sparse assignment into small ones.
 
 /// Reusable buffers for maximum-score assignments.
 #[derive(Default)]
@@ -30,9 +31,83 @@ impl Assigner {
     }
 }
 
+/// One connected component of a bipartite graph, with its nodes numbered locally.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Component {
+    /// Indices of its edges in the input, ascending.
+    pub edges: Vec<usize>,
+    /// Its left nodes, in order of first appearance among `edges`.
+    pub left: Vec<usize>,
+    /// Its right nodes, in order of first appearance among `edges`.
+    pub right: Vec<usize>,
+    /// Each edge's (position in `left`, position in `right`), parallel to `edges`.
+    pub local: Vec<(usize, usize)>,
+}
+
+/// Splits the bipartite graph of `edges` (left node < `nl`, right node < `nr`) into its connected
+/// components, ordered by their smallest left node, so that each can be one small assignment.
+pub fn components(nl: usize, nr: usize, edges: &[(usize, usize)]) -> Vec<Component> {
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    // Left node l is node l, right node r is node nl + r; a root is its component's smallest node,
+    // which is always a left one.
+    let mut parent: Vec<usize> = (0..nl + nr).collect();
+    for &(l, r) in edges {
+        let (a, b) = (root(&mut parent, l), root(&mut parent, nl + r));
+        if a != b {
+            parent[a.max(b)] = a.min(b);
+        }
+    }
+    let mut slot = vec![usize::MAX; nl];
+    let mut out: Vec<Component> = Vec::new();
+    let (mut at_left, mut at_right) = (vec![usize::MAX; nl], vec![usize::MAX; nr]);
+    let mut order: Vec<(usize, usize)> = edges
+        .iter()
+        .enumerate()
+        .map(|(k, &(l, _))| (root(&mut parent, l), k))
+        .collect();
+    order.sort_unstable();
+    for (rt, k) in order {
+        if slot[rt] == usize::MAX {
+            slot[rt] = out.len();
+            out.push(Component::default());
+        }
+        let c = &mut out[slot[rt]];
+        let (l, r) = edges[k];
+        if at_left[l] == usize::MAX {
+            at_left[l] = c.left.len();
+            c.left.push(l);
+        }
+        if at_right[r] == usize::MAX {
+            at_right[r] = c.right.len();
+            c.right.push(r);
+        }
+        c.edges.push(k);
+        c.local.push((at_left[l], at_right[r]));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn components_split_and_number_locally() {
+        // Left 0-1 share right 1; left 2 alone with right 0; left 3 has no edge.
+        let c = components(4, 3, &[(1, 1), (2, 0), (0, 1), (0, 2)]);
+        assert_eq!(c.len(), 2);
+        assert_eq!(c[0].edges, vec![0, 2, 3]);
+        assert_eq!(c[0].left, vec![1, 0]);
+        assert_eq!(c[0].right, vec![1, 2]);
+        assert_eq!(c[0].local, vec![(0, 0), (1, 0), (1, 1)]);
+        assert_eq!((c[1].edges.clone(), c[1].left.clone()), (vec![1], vec![2]));
+    }
 
     #[test]
     fn picks_the_maximum_and_breaks_ties_like_scipy() {

@@ -1,6 +1,6 @@
 //! Identity metrics (IDF1, IDR, IDP; Ristani et al. 2016) as TrackEval's `metrics/identity.py` computes them.
 
-use super::assign::Assigner;
+use super::assign::{components, Assigner};
 use super::pairs::PairIndex;
 use super::preprocess::SeqData;
 
@@ -22,11 +22,38 @@ pub struct Identity {
 }
 
 const THRESHOLD: f64 = 0.5;
-const BIG: f64 = 1e10;
+
+/// The largest total weight of one-to-one matches among `pairs` (gt id in `0..ng`, tracker id in
+/// `0..nt`, weight): an exact assignment per connected component of the pair graph.
+fn max_matched(ng: usize, nt: usize, pairs: &[(usize, usize, f64)]) -> f64 {
+    let ends: Vec<(usize, usize)> = pairs.iter().map(|&(g, t, _)| (g, t)).collect();
+    let mut assigner = Assigner::default();
+    let mut score = Vec::new();
+    let mut total = 0.0;
+    for c in components(ng, nt, &ends) {
+        if let [k] = c.edges[..] {
+            total += pairs[k].2;
+            continue;
+        }
+        let nc = c.right.len();
+        score.clear();
+        score.resize(c.left.len() * nc, 0.0);
+        for (&k, &(r, col)) in c.edges.iter().zip(&c.local) {
+            score[r * nc + col] = pairs[k].2;
+        }
+        let (rows, cols) = assigner.maximize(c.left.len(), nc, &score);
+        total += rows
+            .iter()
+            .zip(&cols)
+            .map(|(&r, &col)| score[r * nc + col])
+            .sum::<f64>();
+    }
+    total
+}
 
 impl Identity {
-    /// Evaluates one preprocessed sequence: the min-cost bipartite identity matching of TrackEval,
-    /// on the same `(G+T) x (G+T)` matrix so that ties between optimal matchings break the same way.
+    /// Evaluates one preprocessed sequence: TrackEval's min-cost bipartite identity matching, solved
+    /// exactly per connected component of the overlapping (gt, tracker) pairs.
     pub fn eval(d: &SeqData) -> Identity {
         let mut res = Identity::default();
         if d.num_tracker_dets == 0 {
@@ -58,46 +85,22 @@ impl Identity {
                 trk_count[tj as usize] += 1.0;
             }
         }
-        // TrackEval's (G+T) x (G+T) cost fn_mat + fp_mat, built directly; fn and fp are split again below.
-        let n = ng + nt;
-        let mut cost = vec![0.0f64; n * n];
-        for r in 0..ng {
-            let row = &mut cost[r * n..(r + 1) * n];
-            for (c, v) in row[..nt].iter_mut().enumerate() {
-                *v = gt_count[r] + trk_count[c];
-            }
-            for (c, v) in row[nt..].iter_mut().enumerate() {
-                *v = if c == r { gt_count[r] } else { BIG };
-            }
-        }
-        for (p, &pm) in potential.iter().enumerate().take(pairs.len()) {
-            let (r, c) = pairs.ids(p);
-            cost[r * n + c] = (gt_count[r] - pm) + (trk_count[c] - pm);
-        }
-        for t in 0..nt {
-            let row = &mut cost[(ng + t) * n..(ng + t + 1) * n];
-            for (c, v) in row[..nt].iter_mut().enumerate() {
-                *v = if c == t { trk_count[c] } else { BIG };
-            }
-        }
-        let (rows, cols) = Assigner::default().minimize(n, n, &cost);
-        let (mut idfn, mut idfp) = (0.0, 0.0);
-        for (&r, &c) in rows.iter().zip(&cols) {
-            let (f, p) = match (r < ng, c < nt) {
-                (true, true) => {
-                    let pm = pairs.find(r as u32, c as u32).map_or(0.0, |p| potential[p]);
-                    (gt_count[r] - pm, trk_count[c] - pm)
-                }
-                (true, false) => (if c - nt == r { gt_count[r] } else { BIG }, 0.0),
-                (false, true) => (0.0, if r - ng == c { trk_count[c] } else { BIG }),
-                (false, false) => (0.0, 0.0),
-            };
-            idfn += f;
-            idfp += p;
-        }
-        res.idfn = idfn as i64;
-        res.idfp = idfp as i64;
-        res.idtp = gt_count.iter().sum::<f64>() as i64 - res.idfn;
+        // TrackEval solves a (G+T) x (G+T) assignment whose optimum leaves IDFN = G - m and
+        // IDFP = T - m, m the largest sum of potential matches over one-to-one gt-tracker pairs.
+        // So every optimal matching gives the same counts, and m is found per connected component
+        // of the pairs that ever overlap: memory and time follow the overlapping pairs, not G x T.
+        let weighted: Vec<(usize, usize, f64)> = (0..pairs.len())
+            .map(|p| {
+                let (g, t) = pairs.ids(p);
+                (g, t, potential[p])
+            })
+            .collect();
+        let matched = max_matched(ng, nt, &weighted);
+        let gt_total = gt_count.iter().sum::<f64>();
+        let trk_total = trk_count.iter().sum::<f64>();
+        res.idtp = matched as i64;
+        res.idfn = (gt_total - matched) as i64;
+        res.idfp = (trk_total - matched) as i64;
         res.finish()
     }
 
@@ -118,5 +121,65 @@ impl Identity {
             r.idfp += c.idfp;
         }
         r.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// TrackEval's formulation: the `(G+T) x (G+T)` cost fn + fp, solved whole; returns G + T -
+    /// the optimal cost halved, i.e. the matched potential.
+    fn dense(ng: usize, nt: usize, pairs: &[(usize, usize, f64)]) -> f64 {
+        let (gc, tc) = (vec![1000.0; ng], vec![1000.0; nt]);
+        let mut pm = vec![0.0; ng * nt];
+        pairs.iter().for_each(|&(g, t, w)| pm[g * nt + t] = w);
+        let n = ng + nt;
+        let big = 1e10;
+        let mut cost = vec![0.0; n * n];
+        for r in 0..n {
+            for c in 0..n {
+                cost[r * n + c] = match (r < ng, c < nt) {
+                    (true, true) => gc[r] + tc[c] - 2.0 * pm[r * nt + c],
+                    (true, false) => {
+                        if c - nt == r {
+                            gc[r]
+                        } else {
+                            big
+                        }
+                    }
+                    (false, true) => {
+                        if r - ng == c {
+                            tc[c]
+                        } else {
+                            big
+                        }
+                    }
+                    (false, false) => 0.0,
+                };
+            }
+        }
+        let (rows, cols) = Assigner::default().minimize(n, n, &cost);
+        let total: f64 = rows.iter().zip(&cols).map(|(&r, &c)| cost[r * n + c]).sum();
+        (gc.iter().sum::<f64>() + tc.iter().sum::<f64>() - total) / 2.0
+    }
+
+    proptest! {
+        #[test]
+        fn components_give_trackevals_optimum(
+            ng in 1usize..9,
+            nt in 1usize..9,
+            raw in proptest::collection::vec((0usize..9, 0usize..9, 1u32..60), 0..30),
+        ) {
+            let mut pairs: Vec<(usize, usize, f64)> = raw
+                .into_iter()
+                .filter(|&(g, t, _)| g < ng && t < nt)
+                .map(|(g, t, w)| (g, t, w as f64))
+                .collect();
+            pairs.sort_by_key(|a| (a.0, a.1));
+            pairs.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
+            prop_assert_eq!(max_matched(ng, nt, &pairs), dense(ng, nt, &pairs));
+        }
     }
 }
