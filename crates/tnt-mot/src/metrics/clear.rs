@@ -81,7 +81,9 @@ impl Clear {
         let mut was_tracked = vec![false; ng];
         let mut score = Vec::new();
         let mut assigner = Assigner::default();
-        for ts in d.timesteps() {
+        let mut buf = Vec::new();
+        for t in 0..d.num_timesteps {
+            let ts = d.timestep(t, &mut buf);
             let (g, k, sim) = (ts.gt_ids, ts.trk_ids, ts.sim);
             if g.is_empty() {
                 res.fp += k.len() as i64;

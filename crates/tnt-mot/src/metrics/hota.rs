@@ -110,7 +110,9 @@ impl Hota {
         let mut trk_count = vec![0.0f64; nt];
         let mut colsum = Vec::new();
         let mut rowsum = Vec::new();
-        for ts in d.timesteps() {
+        let mut buf = Vec::new();
+        for t in 0..d.num_timesteps {
+            let ts = d.timestep(t, &mut buf);
             let (g, k, sim) = (ts.gt_ids, ts.trk_ids, ts.sim);
             let m = k.len();
             colsum.clear();
@@ -157,7 +159,9 @@ impl Hota {
         let mut score = Vec::new();
         let mut pair_of = Vec::new();
         let mut assigner = Assigner::default();
-        for ts in d.timesteps() {
+        let mut buf = Vec::new();
+        for t in 0..d.num_timesteps {
+            let ts = d.timestep(t, &mut buf);
             let (g, k, sim) = (ts.gt_ids, ts.trk_ids, ts.sim);
             if g.is_empty() {
                 for a in 0..NUM_ALPHAS {

@@ -69,7 +69,9 @@ impl Identity {
         let mut potential = vec![0.0f64; pairs.len()];
         let mut gt_count = vec![0.0f64; ng];
         let mut trk_count = vec![0.0f64; nt];
-        for ts in d.timesteps() {
+        let mut buf = Vec::new();
+        for t in 0..d.num_timesteps {
+            let ts = d.timestep(t, &mut buf);
             let m = ts.trk_ids.len();
             for (i, &gi) in ts.gt_ids.iter().enumerate() {
                 for (j, &tj) in ts.trk_ids.iter().enumerate() {

@@ -17,7 +17,9 @@ impl PairIndex {
     /// Collects the pairs whose IoU is `> min_sim` (strictly) in at least one timestep.
     pub fn build(d: &SeqData, min_sim: f64) -> PairIndex {
         let mut keys = Vec::new();
-        for ts in d.timesteps() {
+        let mut buf = Vec::new();
+        for t in 0..d.num_timesteps {
+            let ts = d.timestep(t, &mut buf);
             let m = ts.trk_ids.len();
             for (i, &g) in ts.gt_ids.iter().enumerate() {
                 for (j, &t) in ts.trk_ids.iter().enumerate() {

@@ -41,10 +41,15 @@ impl Benchmark {
     }
 }
 
+/// The most gt x tracker box pairs one frame may have (2 GiB of IoU; a crowded frame of 250 gt
+/// and 300 tracker boxes has 75,000).
+const MAX_FRAME_PAIRS: usize = 1 << 28;
+
 /// Highest valid MOTChallenge class id (1 pedestrian ... 13 crowd).
 const MAX_CLASS: i64 = 13;
 
-/// One sequence after preprocessing, stored flat: per timestep, gt ids, tracker ids and their IoU block.
+/// One sequence after preprocessing, stored flat: per timestep, gt ids, tracker ids and the nonzero
+/// entries of their IoU block (so memory follows the overlapping pairs, not gt x tracker boxes).
 #[derive(Debug, Clone, Default)]
 pub struct SeqData {
     /// Number of frames scored.
@@ -59,10 +64,12 @@ pub struct SeqData {
     pub num_tracker_dets: usize,
     gt_off: Vec<usize>,
     trk_off: Vec<usize>,
-    sim_off: Vec<usize>,
+    nz_off: Vec<usize>,
     gt_ids: Vec<u32>,
     trk_ids: Vec<u32>,
-    sim: Vec<f64>,
+    /// Position `gt * trk_count + trk` in its timestep's block, and IoU, of every nonzero entry.
+    nz_pos: Vec<u32>,
+    nz_val: Vec<f64>,
 }
 
 /// A borrowed view of one timestep of [`SeqData`].
@@ -77,18 +84,21 @@ pub struct Timestep<'a> {
 }
 
 impl SeqData {
-    /// The data of timestep `t` (0-based).
-    pub fn timestep(&self, t: usize) -> Timestep<'_> {
-        Timestep {
-            gt_ids: &self.gt_ids[self.gt_off[t]..self.gt_off[t + 1]],
-            trk_ids: &self.trk_ids[self.trk_off[t]..self.trk_off[t + 1]],
-            sim: &self.sim[self.sim_off[t]..self.sim_off[t + 1]],
+    /// The data of timestep `t` (0-based), its IoU block unpacked into `buf`.
+    pub fn timestep<'a>(&'a self, t: usize, buf: &'a mut Vec<f64>) -> Timestep<'a> {
+        let gt_ids = &self.gt_ids[self.gt_off[t]..self.gt_off[t + 1]];
+        let trk_ids = &self.trk_ids[self.trk_off[t]..self.trk_off[t + 1]];
+        buf.clear();
+        buf.resize(gt_ids.len() * trk_ids.len(), 0.0);
+        let nz = self.nz_off[t]..self.nz_off[t + 1];
+        for (&p, &v) in self.nz_pos[nz.clone()].iter().zip(&self.nz_val[nz]) {
+            buf[p as usize] = v;
         }
-    }
-
-    /// Iterates over all timesteps in order.
-    pub fn timesteps(&self) -> impl Iterator<Item = Timestep<'_>> + '_ {
-        (0..self.num_timesteps).map(|t| self.timestep(t))
+        Timestep {
+            gt_ids,
+            trk_ids,
+            sim: buf,
+        }
     }
 }
 
@@ -136,7 +146,7 @@ pub fn preprocess(
     };
     d.gt_off.push(0);
     d.trk_off.push(0);
-    d.sim_off.push(0);
+    d.nz_off.push(0);
     let mut raw_gt_ids = Vec::with_capacity(gt.len());
     let mut raw_trk_ids = Vec::with_capacity(trk.len());
     let mut sim_full = Vec::new();
@@ -149,6 +159,13 @@ pub fn preprocess(
         let g = &gt[goff[t]..goff[t + 1]];
         let k = &trk[toff[t]..toff[t + 1]];
         let (ng, nt) = (g.len(), k.len());
+        if ng.saturating_mul(nt) > MAX_FRAME_PAIRS {
+            return Err(MotError::Invalid(format!(
+                "frame {} holds {ng} gt and {nt} tracker boxes: scoring it needs a {ng} x {nt} \
+                 IoU matrix, more than the {MAX_FRAME_PAIRS} pairs one frame may have",
+                t + 1
+            )));
+        }
         sim_full.clear();
         for gr in g {
             for tr in k {
@@ -188,14 +205,24 @@ pub fn preprocess(
             g.iter()
                 .map(|r| r.consider && (!classes_apply || r.class == PEDESTRIAN)),
         );
+        let kept_trk = remove.iter().filter(|&&r| !r).count();
+        let mut row = 0;
         for (gi, gr) in g.iter().enumerate() {
             if keep_gt[gi] {
                 raw_gt_ids.push(gr.id);
+                let mut col = 0;
                 for ti in 0..nt {
                     if !remove[ti] {
-                        d.sim.push(sim_full[gi * nt + ti]);
+                        let v = sim_full[gi * nt + ti];
+                        if v != 0.0 {
+                            // Below MAX_FRAME_PAIRS, so it fits.
+                            d.nz_pos.push((row * kept_trk + col) as u32);
+                            d.nz_val.push(v);
+                        }
+                        col += 1;
                     }
                 }
+                row += 1;
             }
         }
         for (ti, tr) in k.iter().enumerate() {
@@ -205,11 +232,74 @@ pub fn preprocess(
         }
         d.gt_off.push(raw_gt_ids.len());
         d.trk_off.push(raw_trk_ids.len());
-        d.sim_off.push(d.sim.len());
+        d.nz_off.push(d.nz_val.len());
     }
     d.num_gt_dets = raw_gt_ids.len();
     d.num_tracker_dets = raw_trk_ids.len();
     d.num_gt_ids = relabel(&raw_gt_ids, &mut d.gt_ids);
     d.num_tracker_ids = relabel(&raw_trk_ids, &mut d.trk_ids);
     Ok(d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::records::{BBox, PEDESTRIAN};
+
+    fn gt(frame: u32, id: i64, x: f64) -> GtRecord {
+        GtRecord {
+            frame,
+            id,
+            bbox: BBox::new(x, 0.0, 10.0, 20.0),
+            consider: true,
+            class: PEDESTRIAN,
+            visibility: 1.0,
+        }
+    }
+
+    fn trk(frame: u32, id: i64, x: f64) -> TrackRecord {
+        TrackRecord {
+            frame,
+            id,
+            bbox: BBox::new(x, 0.0, 10.0, 20.0),
+            score: 1.0,
+        }
+    }
+
+    #[test]
+    fn only_overlapping_pairs_are_stored_and_blocks_unpack_exactly() {
+        // Frame 1: gt at x 0 and 100, tracker at 5, 300 and 102; frame 2: tracker only.
+        let g = [gt(1, 7, 0.0), gt(1, 9, 100.0)];
+        let k = [
+            trk(1, 1, 5.0),
+            trk(1, 2, 300.0),
+            trk(1, 3, 102.0),
+            trk(2, 1, 0.0),
+        ];
+        let d = preprocess(&g, &k, 2, Benchmark::Mot15).unwrap();
+        assert_eq!(d.nz_val.len(), 2, "two of six pairs overlap");
+        let mut buf = Vec::new();
+        let ts = d.timestep(0, &mut buf);
+        let dense: Vec<f64> = g
+            .iter()
+            .flat_map(|a| k[..3].iter().map(|b| iou_xywh(&a.bbox, &b.bbox)))
+            .collect();
+        assert_eq!(ts.sim, &dense[..]);
+        let ts = d.timestep(1, &mut buf);
+        assert!(ts.gt_ids.is_empty() && ts.trk_ids.len() == 1 && ts.sim.is_empty());
+    }
+
+    #[test]
+    fn a_frame_with_too_many_pairs_is_refused_before_allocating() {
+        let n = (1usize << 14) + 1;
+        let g: Vec<GtRecord> = (0..n).map(|i| gt(1, i as i64, i as f64)).collect();
+        let k: Vec<TrackRecord> = (0..n).map(|i| trk(1, i as i64, i as f64)).collect();
+        let e = preprocess(&g, &k, 1, Benchmark::Mot15)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("frame 1 holds 16385 gt and 16385 tracker boxes"),
+            "{e}"
+        );
+    }
 }
