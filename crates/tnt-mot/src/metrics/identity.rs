@@ -23,23 +23,22 @@ pub struct Identity {
 
 const THRESHOLD: f64 = 0.5;
 
-/// The largest total weight of one-to-one matches among `pairs` (gt id in `0..ng`, tracker id in
-/// `0..nt`, weight): an exact assignment per connected component of the pair graph.
-fn max_matched(ng: usize, nt: usize, pairs: &[(usize, usize, f64)]) -> f64 {
-    let ends: Vec<(usize, usize)> = pairs.iter().map(|&(g, t, _)| (g, t)).collect();
+/// The largest total weight of one-to-one matches among the pairs `ends` (gt id in `0..ng`, tracker
+/// id in `0..nt`) weighted by `weight`: an exact assignment per connected component of the pairs.
+fn max_matched(ng: usize, nt: usize, ends: &[(usize, usize)], weight: &[f64]) -> f64 {
     let mut assigner = Assigner::default();
     let mut score = Vec::new();
     let mut total = 0.0;
-    for c in components(ng, nt, &ends) {
+    for c in components(ng, nt, ends) {
         if let [k] = c.edges[..] {
-            total += pairs[k].2;
+            total += weight[k];
             continue;
         }
         let nc = c.right.len();
         score.clear();
         score.resize(c.left.len() * nc, 0.0);
         for (&k, &(r, col)) in c.edges.iter().zip(&c.local) {
-            score[r * nc + col] = pairs[k].2;
+            score[r * nc + col] = weight[k];
         }
         let (rows, cols) = assigner.maximize(c.left.len(), nc, &score);
         total += rows
@@ -91,13 +90,8 @@ impl Identity {
         // IDFP = T - m, m the largest sum of potential matches over one-to-one gt-tracker pairs.
         // So every optimal matching gives the same counts, and m is found per connected component
         // of the pairs that ever overlap: memory and time follow the overlapping pairs, not G x T.
-        let weighted: Vec<(usize, usize, f64)> = (0..pairs.len())
-            .map(|p| {
-                let (g, t) = pairs.ids(p);
-                (g, t, potential[p])
-            })
-            .collect();
-        let matched = max_matched(ng, nt, &weighted);
+        let ends: Vec<(usize, usize)> = (0..pairs.len()).map(|p| pairs.ids(p)).collect();
+        let matched = max_matched(ng, nt, &ends, &potential);
         let gt_total = gt_count.iter().sum::<f64>();
         let trk_total = trk_count.iter().sum::<f64>();
         res.idtp = matched as i64;
@@ -181,7 +175,9 @@ mod tests {
                 .collect();
             pairs.sort_by_key(|a| (a.0, a.1));
             pairs.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
-            prop_assert_eq!(max_matched(ng, nt, &pairs), dense(ng, nt, &pairs));
+            let ends: Vec<(usize, usize)> = pairs.iter().map(|&(g, t, _)| (g, t)).collect();
+            let weight: Vec<f64> = pairs.iter().map(|p| p.2).collect();
+            prop_assert_eq!(max_matched(ng, nt, &ends, &weight), dense(ng, nt, &pairs));
         }
     }
 }
