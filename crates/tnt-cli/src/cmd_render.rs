@@ -44,8 +44,8 @@ pub struct RenderArgs {
     /// Frames of trail behind each identity (0 = none).
     #[arg(long, default_value_t = 30)]
     pub trail: u32,
-    /// JPEG quality of written frames.
-    #[arg(long, default_value_t = 90)]
+    /// JPEG quality of written frames (1-100).
+    #[arg(long, default_value_t = 90, value_parser = clap::value_parser!(u8).range(1..=100))]
     pub quality: u8,
 }
 
@@ -324,7 +324,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
                                 .with_context(|| format!("writing {}", p.display()))?;
                             let mut enc = image::codecs::jpeg::JpegEncoder::new_with_quality(
                                 std::io::BufWriter::new(file),
-                                a.quality.clamp(1, 100),
+                                a.quality,
                             );
                             enc.encode(&c.px, w as u32, h as u32, image::ExtendedColorType::Rgb8)
                                 .with_context(|| format!("writing {}", p.display()))?;

@@ -130,4 +130,13 @@ fn a_sequence_without_frames_is_drawn_on_a_canvas() {
     assert_eq!(names[0], "000419.jpg");
     let img = image::open(out.join("000500.jpg")).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (640, 480));
+    // A JPEG quality outside 1-100 is refused, and nothing is written.
+    let bad = dir.path().join("bad");
+    let o = render(&seq, &trk, &bad, &["--quality", "101"]).failure();
+    let err = String::from_utf8_lossy(&o.get_output().stderr).into_owned();
+    assert!(
+        err.contains("--quality") && err.contains("1..=100"),
+        "{err}"
+    );
+    assert!(!bad.exists());
 }
