@@ -55,28 +55,25 @@ pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> 
     let parse = |t: toml::Table| -> std::result::Result<TrackerConfig, toml::de::Error> {
         toml::Value::Table(t).try_into()
     };
-    parse(table.clone())
-        .map_err(|e| {
-            // Name the first setting whose value alone does not fit its type.
-            for (label, k) in &origin {
-                let mut one = defaults.clone();
-                if let Some(v) = table.get(k) {
-                    one.insert(k.clone(), v.clone());
-                }
-                if let Err(e) = parse(one) {
-                    return anyhow!("{label}: {}", e.message());
-                }
+    let cfg = parse(table.clone()).map_err(|e| {
+        // Name the first setting whose value alone does not fit its type.
+        for (label, k) in &origin {
+            let mut one = defaults.clone();
+            if let Some(v) = table.get(k) {
+                one.insert(k.clone(), v.clone());
             }
-            anyhow!("invalid setting: {}", e.message())
-        })
-        .and_then(|cfg| {
-            cfg.validate()
-                .map_err(|e| match origin.iter().find(|(_, k)| k == e.name) {
-                    Some((label, _)) => anyhow!("{label}: {e}"),
-                    None => anyhow!("{e}"),
-                })?;
-            Ok(cfg)
-        })
+            if let Err(e) = parse(one) {
+                return anyhow!("{label}: {}", e.message());
+            }
+        }
+        anyhow!("invalid setting: {}", e.message())
+    })?;
+    cfg.validate()
+        .map_err(|e| match origin.iter().find(|(_, k)| k == e.name) {
+            Some((label, _)) => anyhow!("{label}: {e}"),
+            None => anyhow!("{e}"),
+        })?;
+    Ok(cfg)
 }
 
 /// The setting a `--set` key names (trimmed, `-` read as `_`).

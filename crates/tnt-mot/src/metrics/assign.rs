@@ -13,17 +13,6 @@ impl Assigner {
     pub fn maximize(&mut self, nr: usize, nc: usize, score: &[f64]) -> (Vec<usize>, Vec<usize>) {
         self.neg.clear();
         self.neg.extend(score.iter().map(|v| -v));
-        self.minimize_prepared(nr, nc)
-    }
-
-    /// Solves `linear_sum_assignment(cost)` for a row-major `nr x nc` matrix.
-    pub fn minimize(&mut self, nr: usize, nc: usize, cost: &[f64]) -> (Vec<usize>, Vec<usize>) {
-        self.neg.clear();
-        self.neg.extend_from_slice(cost);
-        self.minimize_prepared(nr, nc)
-    }
-
-    fn minimize_prepared(&mut self, nr: usize, nc: usize) -> (Vec<usize>, Vec<usize>) {
         debug_assert_eq!(self.neg.len(), nr * nc);
         // Every matrix built here is finite and complete, so the solver cannot fail; an empty answer
         // would only under-count matches, never panic.

@@ -156,7 +156,7 @@ mod tests {
                 };
             }
         }
-        let (rows, cols) = Assigner::default().minimize(n, n, &cost);
+        let (rows, cols) = lsap::solve(n, n, &cost, false).unwrap();
         let total: f64 = rows.iter().zip(&cols).map(|(&r, &c)| cost[r * n + c]).sum();
         (gc.iter().sum::<f64>() + tc.iter().sum::<f64>() - total) / 2.0
     }
