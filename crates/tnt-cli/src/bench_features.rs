@@ -33,8 +33,8 @@ pub struct BenchFeaturesArgs {
     /// Only these sequences, comma-separated.
     #[arg(long, value_delimiter = ',')]
     pub seqs: Option<Vec<String>>,
-    /// Most frame pairs per sequence (from frame 1).
-    #[arg(long, default_value_t = 10)]
+    /// Most frame pairs per sequence (from frame 1; at least 1).
+    #[arg(long, default_value_t = 10, value_parser = crate::at_least::<u32>(1))]
     pub pairs: u32,
     /// Detection file, relative to each sequence folder (its boxes' points are dropped).
     #[arg(long, default_value = "det/det.txt")]

@@ -187,11 +187,11 @@ pub struct BenchNetArgs {
     /// Appearance rows to measure, comma-separated (0 = location only, 512 = the full embedding).
     #[arg(long, value_delimiter = ',', default_value = "0,16,64,512")]
     pub rows: Vec<usize>,
-    /// Pairs per forward pass.
-    #[arg(long, default_value_t = 256)]
+    /// Pairs per forward pass (at least 1).
+    #[arg(long, default_value_t = 256, value_parser = crate::at_least::<usize>(1))]
     pub batch: usize,
-    /// Timed passes.
-    #[arg(long, default_value_t = 3)]
+    /// Timed passes (at least 1).
+    #[arg(long, default_value_t = 3, value_parser = crate::at_least::<usize>(1))]
     pub passes: usize,
 }
 
@@ -243,14 +243,14 @@ pub struct BenchEmbedArgs {
     /// Detection file, relative to the sequence folder.
     #[arg(long, default_value = "det/det.txt")]
     pub det: PathBuf,
-    /// Crops to embed per repetition.
-    #[arg(long, default_value_t = 256)]
+    /// Crops to embed per repetition (at least 1).
+    #[arg(long, default_value_t = 256, value_parser = crate::at_least::<usize>(1))]
     pub crops: usize,
-    /// Crops per forward pass.
-    #[arg(long, default_value_t = tnt_reid::DEFAULT_BATCH)]
+    /// Crops per forward pass (at least 1).
+    #[arg(long, default_value_t = tnt_reid::DEFAULT_BATCH, value_parser = crate::at_least::<usize>(1))]
     pub batch: usize,
-    /// Repetitions (the median is reported).
-    #[arg(long, default_value_t = 3)]
+    /// Repetitions (the median is reported; at least 1).
+    #[arg(long, default_value_t = 3, value_parser = crate::at_least::<usize>(1))]
     pub repeat: usize,
     /// Re-ID model (safetensors or torch checkpoint) [default: as `tnt track` finds it].
     #[arg(long)]
@@ -303,7 +303,7 @@ fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
         let _ = e.embed_crops(&crops[..CROP_LEN * n.min(e.batch)]); // warm-up
         let mut times = Vec::new();
         let mut out = Vec::new();
-        for _ in 0..a.repeat.max(1) {
+        for _ in 0..a.repeat {
             let t = Instant::now();
             out = e.embed_crops(&crops);
             times.push(t.elapsed().as_secs_f64());
@@ -368,8 +368,8 @@ fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
 pub struct BenchTrackArgs {
     /// Benchmark root or sequence.
     pub input: PathBuf,
-    /// Repetitions (the median is reported).
-    #[arg(long, default_value_t = 5)]
+    /// Repetitions (the median is reported; at least 1).
+    #[arg(long, default_value_t = 5, value_parser = crate::at_least::<usize>(1))]
     pub repeat: usize,
     /// Frames to track.
     #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
@@ -455,8 +455,8 @@ pub struct BenchEvalArgs {
     /// Tracker folders; the benchmark scores the first alone, then all of them together.
     #[arg(long, required = true, num_args = 1..)]
     pub tracker: Vec<PathBuf>,
-    /// Repetitions per measurement (the median is reported).
-    #[arg(long, default_value_t = 10)]
+    /// Repetitions per measurement (the median is reported; at least 1).
+    #[arg(long, default_value_t = 10, value_parser = crate::at_least::<usize>(1))]
     pub repeat: usize,
     /// Frames to score.
     #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
@@ -474,7 +474,7 @@ pub(crate) fn median(v: &mut [f64]) -> f64 {
 
 fn time<F: FnMut() -> Result<()>>(repeat: usize, mut f: F) -> Result<(f64, f64)> {
     let mut t = Vec::with_capacity(repeat);
-    for _ in 0..repeat.max(1) {
+    for _ in 0..repeat {
         let s = Instant::now();
         f()?;
         t.push(s.elapsed().as_secs_f64());

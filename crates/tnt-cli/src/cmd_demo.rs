@@ -16,11 +16,11 @@ pub struct DemoArgs {
     /// Scene seed.
     #[arg(long, default_value_t = 7)]
     pub seed: u64,
-    /// Frames.
-    #[arg(long, default_value_t = 600)]
+    /// Frames (at least 1).
+    #[arg(long, default_value_t = 600, value_parser = crate::at_least::<u32>(1))]
     pub frames: u32,
-    /// Objects over the sequence.
-    #[arg(long, default_value_t = 40)]
+    /// Objects over the sequence (at least 1).
+    #[arg(long, default_value_t = 40, value_parser = crate::at_least::<usize>(1))]
     pub objects: usize,
     /// Keep the scene and results here (default: a temporary folder).
     #[arg(long)]

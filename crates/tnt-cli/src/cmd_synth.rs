@@ -46,8 +46,8 @@ pub struct MovingCameraArgs {
     /// Name of the generated sequence.
     #[arg(long)]
     pub name: Option<String>,
-    /// JPEG quality of the frames.
-    #[arg(long, default_value_t = 92)]
+    /// JPEG quality of the frames (1-100).
+    #[arg(long, default_value_t = 92, value_parser = clap::value_parser!(u8).range(1..=100))]
     pub quality: u8,
 }
 
@@ -121,8 +121,14 @@ fn moving_camera(a: MovingCameraArgs) -> Result<()> {
             seq.info.im_ext
         );
     }
-    if a.zoom <= 1.0 || a.speed < 0.0 {
-        bail!("--zoom must exceed 1 and --speed must be >= 0");
+    // Written so that NaN fails too.
+    if !(a.zoom > 1.0 && a.zoom.is_finite() && a.speed >= 0.0 && a.speed.is_finite()) {
+        bail!(
+            "--zoom {} --speed {}: --zoom must be a finite number above 1 and --speed a finite \
+             number >= 0",
+            a.zoom,
+            a.speed
+        );
     }
     let (w, h) = seq.info.image_size()?;
     let len = seq.info.seq_length as usize;

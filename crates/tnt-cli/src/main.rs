@@ -20,6 +20,39 @@ mod settings;
 
 use clap::{Parser, Subcommand};
 
+/// A clap parser for a whole number of type `T` that must be at least `least` (counts, sizes,
+/// repetitions, where 0 would run nothing and print nonsense).
+pub(crate) fn at_least<T: TryFrom<u64>>(
+    least: u64,
+) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        let v = s
+            .trim()
+            .parse::<u64>()
+            .ok()
+            .filter(|&v| v >= least)
+            .ok_or_else(|| format!("expected a whole number >= {least}"))?;
+        T::try_from(v).map_err(|_| format!("{v} is too large"))
+    }
+}
+
+/// The error and its causes on one line, `outer: cause: ...`, leaving out a cause whose text the
+/// line already ends with (library errors that name their source and also expose it).
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.ends_with(text.as_str()) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
 /// TrackletNet Tracker: multi-object tracking with MOTChallenge files in and out.
 #[derive(Parser)]
 #[command(name = "tnt", version, about, long_about = None, propagate_version = true)]
@@ -105,7 +138,7 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             std::process::ExitCode::from(2)
         }
     }

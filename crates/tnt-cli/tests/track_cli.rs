@@ -448,3 +448,40 @@ fn out_of_range_options_and_settings_stop_before_any_work() {
     );
     assert!(!dir.path().join("t").exists());
 }
+
+#[test]
+fn zero_counts_are_refused_and_a_missing_file_is_named_once() {
+    for (args, says) in [
+        (
+            vec!["demo", "--objects", "0"],
+            "'--objects <OBJECTS>': expected a whole number >= 1",
+        ),
+        (
+            vec!["demo", "--frames=-3"],
+            "'--frames <FRAMES>': expected a whole number >= 1",
+        ),
+        (
+            vec!["bench", "trackletnet", "--batch", "0"],
+            "'--batch <BATCH>': expected a whole number >= 1",
+        ),
+        (
+            vec!["bench", "track", "x", "--repeat", "0"],
+            "'--repeat <REPEAT>': expected a whole number >= 1",
+        ),
+    ] {
+        let err = failure_stderr(tnt().args(&args));
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let seq = write_seq(dir.path(), 3, "");
+    std::fs::remove_file(seq.join("det/det.txt")).unwrap();
+    let err = failure_stderr(&mut track(&seq, &dir.path().join("out")));
+    let line = err.lines().find(|l| l.starts_with("error:")).unwrap_or("");
+    assert!(line.contains("det.txt: "), "{err}");
+    let cause = line.rsplit("det.txt: ").next().unwrap_or("");
+    assert_eq!(
+        line.matches(cause).count(),
+        1,
+        "the cause is printed twice: {line}"
+    );
+}
