@@ -24,6 +24,12 @@ pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> 
             None => doc.clone(),
         };
         for (k, v) in tracker {
+            if !table.contains_key(&k) && v.is_table() {
+                bail!(
+                    "{}: unknown table `[{k}]`: settings go in a `[tracker]` table (or at the top level)",
+                    f.display()
+                );
+            }
             if !table.contains_key(&k) {
                 bail!(
                     "{}: unknown setting `{k}` (known: {})",
@@ -132,6 +138,9 @@ mod tests {
         std::fs::write(&f, "[tracker]\nmax_gap = 30\n").unwrap();
         assert_eq!(load(Some(&f), &[]).unwrap().max_gap, 30);
         assert_eq!(load(Some(&f), &["max_gap=10".into()]).unwrap().max_gap, 10);
+        std::fs::write(&f, "[trackr]\nmax_gap = 30\n").unwrap();
+        let bad = load(Some(&f), &[]).unwrap_err().to_string();
+        assert!(bad.contains("c.toml: unknown table `[trackr]`"), "{bad}");
         std::fs::write(&f, "[tracker]\nmax_gap = -3\n").unwrap();
         let bad = load(Some(&f), &[]).unwrap_err().to_string();
         assert!(bad.contains("c.toml: `max_gap`: "), "{bad}");
