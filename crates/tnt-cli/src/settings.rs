@@ -24,13 +24,13 @@ pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> 
             None => doc.clone(),
         };
         for (k, v) in tracker {
-            if !table.contains_key(&k) && v.is_table() {
-                bail!(
-                    "{}: unknown table `[{k}]`: settings go in a `[tracker]` table (or at the top level)",
-                    f.display()
-                );
-            }
             if !table.contains_key(&k) {
+                if v.is_table() {
+                    bail!(
+                        "{}: unknown table `[{k}]`: settings go in a `[tracker]` table (or at the top level)",
+                        f.display()
+                    );
+                }
                 bail!(
                     "{}: unknown setting `{k}` (known: {})",
                     f.display(),
