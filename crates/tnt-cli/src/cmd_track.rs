@@ -22,13 +22,21 @@ use crate::settings;
 Examples:
   tnt track ../shared/data/MOT17/train --out out/tnt --frames second-half --eval
   tnt track ../shared/data/MOT15/train/PETS09-S2L1 --out out/pets --set max_gap=30 --set smooth=2
+  tnt track my-detections.txt --out out/mine     # a bare MOTChallenge det file, no seqinfo.ini
   tnt track --print-config > tnt.toml      # every setting with its default
 
 Each sequence is tracked independently (in parallel). With --frames first-half or second-half the
 tracker sees only those frames' detections, as if the sequence began there; output files keep the
-sequence's original frame numbers.")]
+sequence's original frame numbers.
+
+A detection file given as the input is one sequence: the sequence whose det/ folder holds it (as
+with --det), or else a sequence of its own, named after the file (or after the folder above its
+det/ folder) and as long as its last detected frame. Frames in an img1/ folder beside the file are
+used as a sequence's frames are, and give the image size; without them boxes are not clipped and
+the border stages are off.")]
 pub struct TrackArgs {
-    /// A benchmark root (folder of sequences, or with a train/ folder) or one sequence folder.
+    /// A benchmark root (folder of sequences, or with a train/ folder), one sequence folder, or
+    /// one detection file.
     pub input: Option<PathBuf>,
     /// Output folder for <SEQ>.txt.
     #[arg(long)]
@@ -39,9 +47,9 @@ pub struct TrackArgs {
     /// Frames to track: all, first-half, second-half, or A..B.
     #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
     pub frames: FrameSel,
-    /// Detection file, relative to each sequence folder.
-    #[arg(long, default_value = "det/det.txt")]
-    pub det: PathBuf,
+    /// Detection file, relative to each sequence folder [default: det/det.txt].
+    #[arg(long)]
+    pub det: Option<PathBuf>,
     /// Edge model file: a TrackletNet `.safetensors` (implies `cost = "trackletnet"`) or a linear
     /// edge model `.toml` from `tnt train --arch linear` (implies `cost = "linear"`).
     #[arg(long)]
@@ -165,7 +173,7 @@ pub fn track_sequence(
     if image.is_none() {
         tracing::warn!(
             seq = seq.name(),
-            "seqinfo.ini has no image size; boxes are not clipped"
+            "no image size (imWidth, imHeight in seqinfo.ini); boxes are not clipped"
         );
     }
     let motion = ConstantVelocity {
@@ -193,6 +201,32 @@ pub fn track_sequence(
     .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))
 }
 
+/// The sequences to track and the detection file relative to each: those under a folder, or the
+/// one a detection file stands for (`--seqs` and `--det` then make no sense and are refused).
+fn inputs(input: &Path, a: &TrackArgs) -> Result<(Vec<SeqDir>, PathBuf)> {
+    if !input.is_file() {
+        let det = a
+            .det
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("det/det.txt"));
+        return Ok((tnt_mot::discover(input, a.seqs.as_deref())?, det));
+    }
+    if a.seqs.is_some() || a.det.is_some() {
+        anyhow::bail!(
+            "{}: with a detection file as the input, --seqs and --det have nothing to choose",
+            input.display()
+        );
+    }
+    let (mut seq, det) = SeqDir::for_detections(input)?;
+    if seq.info.image_size().is_err() && tnt_reid::has_images(&seq) {
+        let first = seq.image_path(1);
+        let (w, h) = image::image_dimensions(&first)
+            .with_context(|| format!("{}: cannot read the frame's size", first.display()))?;
+        (seq.info.im_width, seq.info.im_height) = (Some(w), Some(h));
+    }
+    Ok((vec![seq], det))
+}
+
 /// Runs `tnt track`.
 pub fn run(a: TrackArgs) -> Result<()> {
     if a.print_config {
@@ -202,7 +236,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
     let input = a
         .input
         .as_deref()
-        .context("an input folder is required (a benchmark root or a sequence)")?;
+        .context("an input is required (a benchmark root, a sequence or a detection file)")?;
     let out = a.out.as_deref().context("--out is required")?;
     let mut cfg = settings::load(a.config.as_deref(), &a.set)?;
     if let Some(m) = a.motion {
@@ -210,7 +244,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
     }
     let camera_cache = crate::camera::cache_dir(a.app.no_cache);
     cost_for_model(&mut cfg, a.model.as_deref(), &a.set);
-    let seqs = tnt_mot::discover(input, a.seqs.as_deref())?;
+    let (seqs, det) = inputs(input, &a)?;
     let scorer = scorer(&cfg, a.model.as_deref())?;
     let appearance = a.app.setup(&seqs)?;
     let app_model = match &appearance {
@@ -228,7 +262,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
         .map(|s| {
             let res = track_sequence(
                 s,
-                &a.det,
+                &det,
                 a.frames,
                 &cfg,
                 scorer.as_ref(),

@@ -485,3 +485,41 @@ fn zero_counts_are_refused_and_a_missing_file_is_named_once() {
         "the cause is printed twice: {line}"
     );
 }
+
+#[test]
+fn a_bare_detection_file_is_tracked_as_one_sequence() {
+    let dir = tempfile::tempdir().unwrap();
+    let seq = gapped_seq(dir.path());
+    let det = std::fs::read_to_string(seq.join("det/det.txt")).unwrap();
+    // A file in a sequence's det/ folder is that sequence: the same output as the folder.
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    track(&seq, &a).assert().success();
+    track(&seq.join("det/det.txt"), &b).assert().success();
+    let want = std::fs::read(a.join("SEQ.txt")).unwrap();
+    assert_eq!(std::fs::read(b.join("SEQ.txt")).unwrap(), want);
+    // A file anywhere else: named after itself, as long as its last frame, no seqinfo.ini needed.
+    let bare = dir.path().join("cam7.txt");
+    std::fs::write(&bare, &det).unwrap();
+    let c = dir.path().join("c");
+    track(&bare, &c).assert().success();
+    let out = std::fs::read_to_string(c.join("cam7.txt")).unwrap();
+    let frames: Vec<u32> = out
+        .lines()
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(frames.contains(&1) && frames.contains(&40), "{out}");
+    assert!(frames.contains(&20), "the gap is filled: {out}");
+    let ids: std::collections::BTreeSet<&str> =
+        out.lines().map(|l| l.split(',').nth(1).unwrap()).collect();
+    assert_eq!(ids.len(), 1, "one object, one identity: {out}");
+    // --seqs and --det choose nothing here, and an empty file has no length.
+    let err = failure_stderr(track(&bare, &c).args(["--seqs", "x"]));
+    assert!(
+        err.contains("--seqs and --det have nothing to choose"),
+        "{err}"
+    );
+    let empty = dir.path().join("empty.txt");
+    std::fs::write(&empty, "").unwrap();
+    let err = failure_stderr(&mut track(&empty, &c));
+    assert!(err.contains("empty.txt: holds no detection"), "{err}");
+}

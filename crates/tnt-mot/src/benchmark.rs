@@ -34,6 +34,57 @@ impl SeqDir {
     pub fn det_path(&self) -> PathBuf {
         self.dir.join("det").join("det.txt")
     }
+    /// The sequence a detection file given on its own stands for, and the file's path relative to
+    /// the returned folder. A file in the `det/` folder of a sequence folder (one with a
+    /// `seqinfo.ini`) is that sequence. Any other file is a sequence of its own in the file's
+    /// folder, as long as its last detected frame, without an image size: named after the file,
+    /// or after its folder when the file is `det.txt`, or after the folder above `det/` when the
+    /// file sits in one.
+    pub fn for_detections(file: &Path) -> Result<(SeqDir, PathBuf)> {
+        let name = file.file_name().map(PathBuf::from).unwrap_or_default();
+        let folder = file.parent().filter(|p| !p.as_os_str().is_empty());
+        let folder = folder.unwrap_or(Path::new("."));
+        let in_det = folder.file_name().is_some_and(|f| f == "det");
+        if let Some(seq) = folder.parent().filter(|s| in_det && is_seq(s)) {
+            return Ok((SeqDir::open(seq)?, Path::new("det").join(name)));
+        }
+        let dets = crate::records::load_detections(file, None)?;
+        let Some(last) = dets.iter().map(|d| d.frame).max() else {
+            return Err(MotError::Layout {
+                path: file.to_path_buf(),
+                msg: "holds no detection, so the sequence length is unknown (a sequence folder \
+                      with a seqinfo.ini gives it)"
+                    .into(),
+            });
+        };
+        let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned());
+        let folder_name = |p: &Path| {
+            std::fs::canonicalize(p)
+                .ok()
+                .and_then(|p| p.file_name().map(|f| f.to_string_lossy().into_owned()))
+        };
+        let seq_name = match (in_det, stem) {
+            (true, _) => folder.parent().and_then(folder_name),
+            (false, Some(s)) if s == "det" => folder_name(folder),
+            (false, s) => s,
+        }
+        .unwrap_or_else(|| "detections".into());
+        let info = SeqInfo {
+            name: seq_name,
+            seq_length: last,
+            frame_rate: None,
+            im_width: None,
+            im_height: None,
+            im_dir: "img1".into(),
+            im_ext: ".jpg".into(),
+            path: file.to_path_buf(),
+        };
+        let seq = SeqDir {
+            dir: folder.to_path_buf(),
+            info,
+        };
+        Ok((seq, name))
+    }
     /// The image of 1-based frame `frame`, as `seqinfo.ini` names it.
     pub fn image_path(&self, frame: u32) -> PathBuf {
         self.dir
@@ -215,5 +266,46 @@ mod tests {
         assert_eq!(FrameSel::parse("10..20").unwrap(), FrameSel::Range(10, 20));
         assert!(FrameSel::Range(5, 900).resolve(600).is_err());
         assert!(FrameSel::parse("x").is_err());
+    }
+
+    #[test]
+    fn a_detection_file_alone_is_a_sequence() {
+        let dir = tempfile::tempdir().unwrap();
+        let dets = "3,-1,10,10,20,40,0.9\n7,-1,12,10,20,40,0.8\n";
+        // A file anywhere: named after itself, as long as its last frame, no image size.
+        let f = dir.path().join("cam1.txt");
+        std::fs::write(&f, dets).unwrap();
+        let (seq, det) = SeqDir::for_detections(&f).unwrap();
+        assert_eq!((seq.name(), seq.info.seq_length), ("cam1", 7));
+        assert!(seq.info.image_size().is_err());
+        assert_eq!(seq.dir.join(&det), f);
+        // In a det/ folder without seqinfo.ini: named after the folder above.
+        let f = dir.path().join("street/det/det.txt");
+        std::fs::create_dir_all(f.parent().unwrap()).unwrap();
+        std::fs::write(&f, dets).unwrap();
+        let (seq, det) = SeqDir::for_detections(&f).unwrap();
+        assert_eq!((seq.name(), seq.info.seq_length), ("street", 7));
+        assert_eq!(seq.dir.join(&det), f);
+        // `det.txt` in any other folder: named after that folder.
+        let f2 = dir.path().join("street/det.txt");
+        std::fs::write(&f2, dets).unwrap();
+        let (seq, det) = SeqDir::for_detections(&f2).unwrap();
+        assert_eq!(seq.name(), "street");
+        assert_eq!(seq.dir.join(&det), f2);
+        // In the det/ folder of a sequence: that sequence, seqinfo.ini and all.
+        std::fs::write(
+            dir.path().join("street/seqinfo.ini"),
+            "[Sequence]\nname=S2\nseqLength=10\nimWidth=64\nimHeight=48\n",
+        )
+        .unwrap();
+        let (seq, det) = SeqDir::for_detections(&f).unwrap();
+        assert_eq!((seq.name(), seq.info.seq_length), ("S2", 10));
+        assert_eq!(det, Path::new("det/det.txt"));
+        assert_eq!(seq.info.image_size().unwrap(), (64, 48));
+        // Nothing to measure the length by.
+        let empty = dir.path().join("empty.txt");
+        std::fs::write(&empty, "\n").unwrap();
+        let e = SeqDir::for_detections(&empty).unwrap_err().to_string();
+        assert!(e.contains("empty.txt: holds no detection"), "{e}");
     }
 }
