@@ -1,6 +1,6 @@
 //! `tnt eval`: TrackEval-exact scoring of MOTChallenge tracker results.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -14,16 +14,20 @@ use crate::report::{self, Format};
 Examples:
   tnt eval --gt ../shared/data/MOT17/train --tracker out/mytracker --frames second-half
   tnt eval --gt ../shared/data/MOT15/train/PETS09-S2L1 --tracker out/a --tracker out/b --format json
+  tnt eval --gt PETS09-S2L1/gt/gt.txt --tracker result.txt     # one sequence, files as py-motmetrics takes them
 
-Tracker folders hold <SEQ>.txt (or TrackEval's <SEQ> under data/). With --frames first-half,
+Tracker folders hold <SEQ>.txt (or TrackEval's <SEQ> under data/); a tracker file is one
+sequence's result, and is named by its file stem in the tables. With --frames first-half,
 second-half or A..B, each tracker file may use the original frame numbers or be renumbered from 1;
 --tracker-numbering auto (the default) reads a file as renumbered when all its frames fit the
 selection's length and some frame lies before the selection's first frame.")]
 pub struct EvalArgs {
-    /// Ground truth: a benchmark root (e.g. MOT17/train) or one sequence folder.
+    /// Ground truth: a benchmark root (e.g. MOT17/train), one sequence folder, or a sequence's
+    /// gt/gt.txt.
     #[arg(long)]
     pub gt: PathBuf,
-    /// A tracker result folder with <SEQ>.txt per sequence; repeat to score several at once.
+    /// A tracker result folder with <SEQ>.txt per sequence, or one result file when one sequence
+    /// is scored; repeat to score several at once.
     #[arg(long, required = true, num_args = 1..)]
     pub tracker: Vec<PathBuf>,
     /// Benchmark rules: MOT17 (also MOT16), MOT20 or MOT15 [default: from the gt layout].
@@ -72,17 +76,45 @@ fn parse_benchmark(s: &str) -> Result<Benchmark, String> {
 }
 
 /// Runs `tnt eval`.
+/// The folder to find ground-truth sequences in: `--gt` itself, or for a `gt.txt` file the
+/// sequence folder that holds it in `gt/` (whose `seqinfo.ini` gives the length).
+fn gt_root(gt: &Path) -> Result<PathBuf> {
+    if !gt.is_file() {
+        return Ok(gt.to_path_buf());
+    }
+    let seq = gt
+        .parent()
+        .filter(|d| d.file_name().is_some_and(|n| n == "gt"))
+        .and_then(Path::parent)
+        .filter(|s| s.join("seqinfo.ini").is_file());
+    seq.map(Path::to_path_buf).with_context(|| {
+        format!(
+            "{}: a ground-truth file must be gt/gt.txt in a sequence folder (whose seqinfo.ini \
+             gives the sequence's length)",
+            gt.display()
+        )
+    })
+}
+
 pub fn run(a: EvalArgs) -> Result<()> {
     let only = match (&a.seqs, &a.seqmap) {
         (Some(s), _) => Some(s.clone()),
         (None, Some(m)) => Some(tnt_mot::read_seqmap(m)?),
         _ => None,
     };
-    let seqs =
-        tnt_mot::discover(&a.gt, only.as_deref()).context("finding ground-truth sequences")?;
+    let seqs = tnt_mot::discover(&gt_root(&a.gt)?, only.as_deref())
+        .context("finding ground-truth sequences")?;
     for t in &a.tracker {
-        if !t.is_dir() {
-            bail!("{}: tracker folder not found", t.display());
+        if t.is_file() && seqs.len() != 1 {
+            bail!(
+                "{}: a tracker file holds one sequence's result, but {} sequences are scored \
+                 (give a folder of <SEQ>.txt, or one sequence as --gt)",
+                t.display(),
+                seqs.len()
+            );
+        }
+        if !t.is_dir() && !t.is_file() {
+            bail!("{}: tracker folder or file not found", t.display());
         }
     }
     tracing::info!(

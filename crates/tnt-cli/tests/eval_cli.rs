@@ -198,3 +198,40 @@ fn empty_tracker_file_scores_zero() {
     assert_eq!(v["combined"]["HOTA"].as_f64(), Some(0.0));
     assert!(v["combined"]["CLR_FN"].as_i64().unwrap() > 4000);
 }
+
+#[test]
+fn a_gt_file_and_a_tracker_file_score_one_sequence() {
+    let seq = shared().join("MOT15/train/PETS09-S2L1");
+    let dir = tempfile::tempdir().unwrap();
+    let t = tracker_dir(
+        dir.path(),
+        "sort",
+        "PETS09-S2L1",
+        fixture_tracker("sort", "PETS09-S2L1"),
+    );
+    let file = t.join("PETS09-S2L1.txt");
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let folders = json_of(&["eval", "--gt", &s(&seq), "--tracker", &s(&t)]);
+    let files = json_of(&[
+        "eval",
+        "--gt",
+        &s(&seq.join("gt/gt.txt")),
+        "--tracker",
+        &s(&file),
+    ]);
+    assert!(folders["combined"]["HOTA"].as_f64().unwrap() > 0.2);
+    assert_eq!(files["combined"], folders["combined"]);
+    // A file is one sequence's result; a gt file must sit in gt/ of a sequence folder.
+    let err = common::failure_stderr(
+        eval(&shared().join("MOT17/train"), &file).args(["--format", "json"]),
+    );
+    assert!(
+        err.contains("holds one sequence's result, but 7 sequences"),
+        "{err}"
+    );
+    let err = common::failure_stderr(&mut eval(&seq.join("det/det.txt"), &t));
+    assert!(
+        err.contains("must be gt/gt.txt in a sequence folder"),
+        "{err}"
+    );
+}

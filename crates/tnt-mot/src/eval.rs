@@ -165,8 +165,11 @@ pub fn eval_records(
 }
 
 /// Where a tracker keeps its result for a sequence: `<dir>/<SEQ>.txt`, TrackEval's `<dir>/data/<SEQ>.txt`,
-/// or either gzipped (`.txt.gz`).
+/// or either gzipped (`.txt.gz`); `dir` itself when it is a file (a result for one sequence).
 pub fn tracker_file(dir: &Path, seq: &str) -> Result<PathBuf> {
+    if dir.is_file() {
+        return Ok(dir.to_path_buf());
+    }
     let direct = dir.join(format!("{seq}.txt"));
     for name in [format!("{seq}.txt"), format!("{seq}.txt.gz")] {
         for p in [dir.join(&name), dir.join("data").join(&name)] {
@@ -181,8 +184,9 @@ pub fn tracker_file(dir: &Path, seq: &str) -> Result<PathBuf> {
     })
 }
 
-/// Scores several trackers (result folders) on several sequences, in parallel over every
-/// (tracker, sequence) pair. `progress` is called once per finished pair.
+/// Scores several trackers (result folders, or result files when there is one sequence) on several
+/// sequences, in parallel over every (tracker, sequence) pair. `progress` is called once per
+/// finished pair.
 pub fn evaluate(
     gts: &[GtSeq],
     trackers: &[PathBuf],
@@ -211,6 +215,8 @@ pub fn evaluate(
         out.push(TrackerResult {
             tracker: dir
                 .file_name()
+                .filter(|_| dir.is_dir())
+                .or_else(|| dir.file_stem())
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| dir.display().to_string()),
             combined: Metrics::combine(&all),
