@@ -33,7 +33,7 @@ A detection file given as the input is one sequence: the sequence whose det/ fol
 with --det), or else a sequence of its own, named after the file (or after the folder above its
 det/ folder) and as long as its last detected frame. Frames in an img1/ folder beside the file are
 used as a sequence's frames are, and give the image size; without them boxes are not clipped and
-the border stages are off.")]
+the border stages are off, unless --image-size gives the size.")]
 pub struct TrackArgs {
     /// A benchmark root (folder of sequences, or with a train/ folder), one sequence folder, or
     /// one detection file.
@@ -71,6 +71,11 @@ pub struct TrackArgs {
     /// Print every setting with its default as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
+    /// Image size (WIDTHxHEIGHT, e.g. 1920x1080) of sequences that give none: a seqinfo.ini
+    /// without imWidth and imHeight, or a detection file without frames beside it. Boxes are then
+    /// clipped to it and the border stages work.
+    #[arg(long, value_name = "WxH", value_parser = parse_image_size)]
+    pub image_size: Option<(u32, u32)>,
     /// Camera-motion compensation: auto (from the frames when they exist: none for a static
     /// camera, homography transfer when F is degenerate, the epipolar predictor otherwise;
     /// without frames, camera motion estimated from the tracklets when `ego_motion` is on),
@@ -79,6 +84,14 @@ pub struct TrackArgs {
     pub motion: Option<MotionMode>,
     #[command(flatten)]
     pub app: AppearanceArgs,
+}
+
+/// Parses an `--image-size` value, `WIDTHxHEIGHT` with both at least 1.
+pub fn parse_image_size(s: &str) -> std::result::Result<(u32, u32), String> {
+    let side = |v: &str| v.trim().parse::<u32>().ok().filter(|&v| v >= 1);
+    s.split_once(['x', 'X'])
+        .and_then(|(w, h)| Some((side(w)?, side(h)?)))
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT in pixels, e.g. 1920x1080, got `{s}`"))
 }
 
 /// Parses a `--motion` value.
@@ -244,7 +257,12 @@ pub fn run(a: TrackArgs) -> Result<()> {
     }
     let camera_cache = crate::camera::cache_dir(a.app.no_cache);
     cost_for_model(&mut cfg, a.model.as_deref(), &a.set);
-    let (seqs, det) = inputs(input, &a)?;
+    let (mut seqs, det) = inputs(input, &a)?;
+    if let Some((w, h)) = a.image_size {
+        for s in seqs.iter_mut().filter(|s| s.info.image_size().is_err()) {
+            (s.info.im_width, s.info.im_height) = (Some(w), Some(h));
+        }
+    }
     let scorer = scorer(&cfg, a.model.as_deref())?;
     let appearance = a.app.setup(&seqs)?;
     let app_model = match &appearance {
@@ -340,5 +358,15 @@ mod tests {
         assert_eq!(pick("m.toml", &[" cost = \"motion\""]), CostKind::Motion);
         // Another key that merely starts with "cost" does not name the cost.
         assert_eq!(pick("m.toml", &["cost_bias=1.0"]), CostKind::Linear);
+    }
+
+    #[test]
+    fn image_sizes_parse_and_bad_ones_are_named() {
+        assert_eq!(parse_image_size("1920x1080"), Ok((1920, 1080)));
+        assert_eq!(parse_image_size("640X480"), Ok((640, 480)));
+        for bad in ["1920", "0x1080", "axb", "1920x", "-1x5"] {
+            let e = parse_image_size(bad).unwrap_err();
+            assert!(e.contains(&format!("got `{bad}`")), "{e}");
+        }
     }
 }

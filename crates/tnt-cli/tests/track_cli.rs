@@ -523,3 +523,36 @@ fn a_bare_detection_file_is_tracked_as_one_sequence() {
     let err = failure_stderr(&mut track(&empty, &c));
     assert!(err.contains("empty.txt: holds no detection"), "{err}");
 }
+
+#[test]
+fn image_size_clips_the_boxes_of_a_bare_detection_file() {
+    // One object walking out past the right edge of a 640x480 frame; the file says no size.
+    // Its boxes leave the frame wholly from frame 27 (x >= 641).
+    let dir = tempfile::tempdir().unwrap();
+    let mut det = String::new();
+    for f in 1..=30 {
+        det.push_str(&format!("{f},-1,{},200,40,80,0.9\n", 560 + 3 * f));
+    }
+    let bare = dir.path().join("edge.txt");
+    std::fs::write(&bare, &det).unwrap();
+    let last_frame = |out: &Path| -> u32 {
+        let text = std::fs::read_to_string(out.join("edge.txt")).unwrap();
+        text.lines()
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .max()
+            .unwrap()
+    };
+    let (plain, sized) = (dir.path().join("plain"), dir.path().join("sized"));
+    track(&bare, &plain).assert().success();
+    assert_eq!(last_frame(&plain), 30, "without a size nothing is clipped");
+    track(&bare, &sized)
+        .args(["--image-size", "640x480"])
+        .assert()
+        .success();
+    assert!(
+        last_frame(&sized) < 30,
+        "boxes wholly outside 640x480 are dropped"
+    );
+    let err = failure_stderr(track(&bare, &sized).args(["--image-size", "640"]));
+    assert!(err.contains("expected WIDTHxHEIGHT"), "{err}");
+}
