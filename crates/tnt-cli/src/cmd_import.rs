@@ -154,6 +154,15 @@ fn count_frames(img1: &Path, ext: &str) -> Result<u32> {
 
 /// Runs `tnt import`.
 pub fn run(a: ImportArgs) -> Result<()> {
+    let summary = make_sequence(&a)?;
+    println!("wrote {} ({summary})", a.out.display());
+    println!("track it with: tnt track {} --out <dir>", a.out.display());
+    Ok(())
+}
+
+/// Makes the sequence folder `a.out` from `a.video` (assembled under a temporary name, renamed
+/// when complete); returns a summary line (frames, size, rate, detections).
+pub fn make_sequence(a: &ImportArgs) -> Result<String> {
     if !a.video.is_file() {
         bail!("{}: no such video file", a.video.display());
     }
@@ -186,20 +195,27 @@ pub fn run(a: ImportArgs) -> Result<()> {
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp)?;
     }
-    let result = assemble(&a, &name, &tmp);
-    match result {
+    match assemble(a, &name, &tmp) {
         Ok(summary) => {
             std::fs::rename(&tmp, &a.out)
                 .with_context(|| format!("moving into {}", a.out.display()))?;
-            println!("wrote {} ({summary})", a.out.display());
-            println!("track it with: tnt track {} --out <dir>", a.out.display());
-            Ok(())
+            Ok(summary)
         }
         Err(e) => {
             let _ = std::fs::remove_dir_all(&tmp);
             Err(e)
         }
     }
+}
+
+/// Whether `path` names a video file by its extension (what `tnt track` decodes with ffmpeg).
+pub fn is_video(path: &Path) -> bool {
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+        [
+            "mp4", "mkv", "avi", "mov", "webm", "m4v", "mpg", "mpeg", "wmv", "flv", "ts",
+        ]
+        .contains(&e.to_ascii_lowercase().as_str())
+    })
 }
 
 /// Fills the temporary folder `tmp`: frames, seqinfo.ini and det/det.txt; returns a summary line.

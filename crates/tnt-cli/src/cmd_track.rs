@@ -6,6 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Args;
 use rayon::prelude::*;
+use tempfile::TempDir;
 use tnt_mot::{EvalOptions, FrameSel, SeqDir};
 use tnt_track::camera::MotionMode;
 use tnt_track::config::CostKind;
@@ -23,6 +24,7 @@ Examples:
   tnt track ../shared/data/MOT17/train --out out/tnt --frames second-half --eval
   tnt track ../shared/data/MOT15/train/PETS09-S2L1 --out out/pets --set max_gap=30 --set smooth=2
   tnt track my-detections.txt --out out/mine     # a bare MOTChallenge det file, no seqinfo.ini
+  tnt track street.mp4 --det street-dets.txt --out out/street   # a video and its detections
   tnt track --print-config > tnt.toml      # every setting with its default
 
 Each sequence is tracked independently (in parallel). With --frames first-half or second-half the
@@ -33,10 +35,15 @@ A detection file given as the input is one sequence: the sequence whose det/ fol
 with --det), or else a sequence of its own, named after the file (or after the folder above its
 det/ folder) and as long as its last detected frame. Frames in an img1/ folder beside the file are
 used as a sequence's frames are, and give the image size; without them boxes are not clipped and
-the border stages are off, unless --image-size gives the size.")]
+the border stages are off, unless --image-size gives the size.
+
+A video given as the input (.mp4, .mkv, .avi, .mov, ...) needs --det FILE, its detections; its
+frames are decoded by the `ffmpeg` binary into a temporary folder (under $TMPDIR, removed at the
+end) exactly as `tnt import` makes a sequence, and used for appearance and camera motion. The
+output is <VIDEO STEM>.txt. To track the same video again, or render it, `tnt import` it once.")]
 pub struct TrackArgs {
-    /// A benchmark root (folder of sequences, or with a train/ folder), one sequence folder, or
-    /// one detection file.
+    /// A benchmark root (folder of sequences, or with a train/ folder), one sequence folder, one
+    /// detection file, or a video (with --det FILE).
     pub input: Option<PathBuf>,
     /// Output folder for <SEQ>.txt.
     #[arg(long)]
@@ -47,7 +54,8 @@ pub struct TrackArgs {
     /// Frames to track: all, first-half, second-half, or A..B.
     #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
     pub frames: FrameSel,
-    /// Detection file, relative to each sequence folder [default: det/det.txt].
+    /// Detection file, relative to each sequence folder [default: det/det.txt]; with a video
+    /// as the input, the video's detection file.
     #[arg(long)]
     pub det: Option<PathBuf>,
     /// Edge model file: a TrackletNet `.safetensors` (implies `cost = "trackletnet"`) or a linear
@@ -214,15 +222,52 @@ pub fn track_sequence(
     .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))
 }
 
-/// The sequences to track and the detection file relative to each: those under a folder, or the
-/// one a detection file stands for (`--seqs` and `--det` then make no sense and are refused).
-fn inputs(input: &Path, a: &TrackArgs) -> Result<(Vec<SeqDir>, PathBuf)> {
+/// The sequences to track, the detection file relative to each, and the temporary folder that
+/// holds a video's frames while it is tracked: the sequences under a folder, the one a detection
+/// file stands for (`--seqs` and `--det` then make no sense and are refused), or a video's
+/// frames with the `--det` file (made as `tnt import` makes a sequence).
+fn inputs(input: &Path, a: &TrackArgs) -> Result<(Vec<SeqDir>, PathBuf, Option<TempDir>)> {
     if !input.is_file() {
         let det = a
             .det
             .clone()
             .unwrap_or_else(|| PathBuf::from("det/det.txt"));
-        return Ok((tnt_mot::discover(input, a.seqs.as_deref())?, det));
+        return Ok((tnt_mot::discover(input, a.seqs.as_deref())?, det, None));
+    }
+    if crate::cmd_import::is_video(input) {
+        let Some(det) = &a.det else {
+            anyhow::bail!(
+                "{}: a video needs its detections: --det FILE (a MOTChallenge detection file)",
+                input.display()
+            );
+        };
+        if a.seqs.is_some() {
+            anyhow::bail!(
+                "{}: with a video as the input, --seqs has nothing to choose",
+                input.display()
+            );
+        }
+        let stem = input
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .filter(|s| !s.trim().is_empty())
+            .unwrap_or_else(|| "video".into());
+        let tmp = tempfile::Builder::new()
+            .prefix("tnt-video-")
+            .tempdir()
+            .context("making a temporary folder for the video's frames")?;
+        let dir = tmp.path().join(&stem);
+        let summary = crate::cmd_import::make_sequence(&crate::cmd_import::ImportArgs {
+            video: input.to_path_buf(),
+            out: dir.clone(),
+            det: Some(det.clone()),
+            name: Some(stem),
+            fps: None,
+            png: false,
+        })?;
+        tracing::info!("{}: {summary}", input.display());
+        let seq = SeqDir::open(&dir)?;
+        return Ok((vec![seq], PathBuf::from("det/det.txt"), Some(tmp)));
     }
     if a.seqs.is_some() || a.det.is_some() {
         anyhow::bail!(
@@ -237,7 +282,7 @@ fn inputs(input: &Path, a: &TrackArgs) -> Result<(Vec<SeqDir>, PathBuf)> {
             .with_context(|| format!("{}: cannot read the frame's size", first.display()))?;
         (seq.info.im_width, seq.info.im_height) = (Some(w), Some(h));
     }
-    Ok((vec![seq], det))
+    Ok((vec![seq], det, None))
 }
 
 /// Runs `tnt track`.
@@ -257,7 +302,8 @@ pub fn run(a: TrackArgs) -> Result<()> {
     }
     let camera_cache = crate::camera::cache_dir(a.app.no_cache);
     cost_for_model(&mut cfg, a.model.as_deref(), &a.set);
-    let (mut seqs, det) = inputs(input, &a)?;
+    // `_frames` keeps a video's decoded frames until the run ends.
+    let (mut seqs, det, _frames) = inputs(input, &a)?;
     if let Some((w, h)) = a.image_size {
         for s in seqs.iter_mut().filter(|s| s.info.image_size().is_err()) {
             (s.info.im_width, s.info.im_height) = (Some(w), Some(h));

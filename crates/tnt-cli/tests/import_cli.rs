@@ -1,5 +1,6 @@
 //! `tnt import`: a video and its detections become a sequence folder that `tnt track` reads, the
-//! frames exact when asked for PNG, with clear errors and nothing half-written.
+//! frames exact when asked for PNG, with clear errors and nothing half-written; `tnt track VIDEO`
+//! does the same in one step.
 
 mod common;
 
@@ -106,6 +107,33 @@ fn a_video_becomes_a_sequence_that_tracks() {
     let ids: std::collections::BTreeSet<&str> =
         res.lines().map(|l| l.split(',').nth(1).unwrap()).collect();
     assert_eq!((res.lines().count(), ids.len()), (10, 1), "{res}");
+    // `tnt track VIDEO --det FILE` does the same in one step, its frames in a temporary folder
+    // that is gone afterwards; without --det it says what it needs.
+    let tmp = dir.path().join("tmp");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let direct = dir.path().join("direct");
+    tnt()
+        .env("TMPDIR", &tmp)
+        .arg("track")
+        .arg(&video)
+        .arg("--det")
+        .arg(&det_file)
+        .arg("--out")
+        .arg(&direct)
+        .args(["--appearance", "off"])
+        .assert()
+        .success();
+    assert_eq!(std::fs::read_to_string(direct.join("clip.txt")).unwrap(), res);
+    assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 0, "frames removed");
+    let run = tnt()
+        .arg("track")
+        .arg(&video)
+        .arg("--out")
+        .arg(&direct)
+        .assert()
+        .failure();
+    let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
+    assert!(err.contains("a video needs its detections: --det FILE"), "{err}");
 
     // A detection past the video's end, or a bad line, is named, and nothing is left behind.
     std::fs::write(&det_file, "11,-1,5,20,16,20,0.9\n").unwrap();
