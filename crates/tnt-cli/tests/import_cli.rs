@@ -123,8 +123,15 @@ fn a_video_becomes_a_sequence_that_tracks() {
         .args(["--appearance", "off"])
         .assert()
         .success();
-    assert_eq!(std::fs::read_to_string(direct.join("clip.txt")).unwrap(), res);
-    assert_eq!(std::fs::read_dir(&tmp).unwrap().count(), 0, "frames removed");
+    assert_eq!(
+        std::fs::read_to_string(direct.join("clip.txt")).unwrap(),
+        res
+    );
+    assert_eq!(
+        std::fs::read_dir(&tmp).unwrap().count(),
+        0,
+        "frames removed"
+    );
     let run = tnt()
         .arg("track")
         .arg(&video)
@@ -133,7 +140,10 @@ fn a_video_becomes_a_sequence_that_tracks() {
         .assert()
         .failure();
     let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
-    assert!(err.contains("a video needs its detections: --det FILE"), "{err}");
+    assert!(
+        err.contains("a video needs its detections: --det FILE"),
+        "{err}"
+    );
 
     // A detection past the video's end, or a bad line, is named, and nothing is left behind.
     std::fs::write(&det_file, "11,-1,5,20,16,20,0.9\n").unwrap();
