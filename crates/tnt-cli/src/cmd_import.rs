@@ -121,12 +121,11 @@ fn run_ffmpeg(video: &Path, img1: &Path, ext: &str, sync: &str) -> Result<String
     let status = child.wait().context("waiting for ffmpeg")?;
     let log = log.join().unwrap_or_default();
     if !status.success() {
-        let tail: Vec<&str> = log.lines().rev().take(3).collect();
-        let tail: Vec<&str> = tail.into_iter().rev().collect();
+        let lines: Vec<&str> = log.lines().collect();
         bail!(
             "ffmpeg could not decode {} ({status}): {}",
             video.display(),
-            tail.join(" / ")
+            lines[lines.len().saturating_sub(3)..].join(" / ")
         );
     }
     Ok(log)
@@ -135,11 +134,10 @@ fn run_ffmpeg(video: &Path, img1: &Path, ext: &str, sync: &str) -> Result<String
 /// The number of frames written as 000001.<ext>, 000002.<ext>, ... in `img1`, checking that
 /// they run without a hole.
 fn count_frames(img1: &Path, ext: &str) -> Result<u32> {
+    let suffix = format!(".{ext}");
     let mut n = 0u32;
     for e in std::fs::read_dir(img1).with_context(|| format!("reading {}", img1.display()))? {
-        let name = e?.file_name();
-        let name = name.to_string_lossy();
-        if name.strip_suffix(&format!(".{ext}")).is_some() {
+        if e?.file_name().to_string_lossy().ends_with(&suffix) {
             n += 1;
         }
     }
@@ -243,9 +241,10 @@ fn assemble(a: &ImportArgs, name: &str, tmp: &Path) -> Result<String> {
     };
     let mut summary = format!("{len} frames, {w}x{h}, {fps} fps");
     if let Some(det) = &a.det {
-        let dets = tnt_mot::records::load_detections(det, Some(len))
+        // Read once: the checked bytes are the ones copied (decompressed, if the file was .gz).
+        let bytes = tnt_mot::records::read_file(det)?;
+        let dets = tnt_mot::records::parse_detections(&bytes, det, Some(len))
             .with_context(|| format!("checking --det against the video's {len} frames"))?;
-        let bytes = std::fs::read(det).with_context(|| format!("reading {}", det.display()))?;
         std::fs::create_dir_all(tmp.join("det"))?;
         tnt_mot::records::write_atomic(&tmp.join("det/det.txt"), &bytes)?;
         summary.push_str(&format!(", {} detections", dets.len()));

@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use common::tnt;
+use common::{failure_stderr, tnt};
 
 fn have_ffmpeg() -> bool {
     std::process::Command::new("ffmpeg")
@@ -132,14 +132,7 @@ fn a_video_becomes_a_sequence_that_tracks() {
         0,
         "frames removed"
     );
-    let run = tnt()
-        .arg("track")
-        .arg(&video)
-        .arg("--out")
-        .arg(&direct)
-        .assert()
-        .failure();
-    let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
+    let err = failure_stderr(tnt().arg("track").arg(&video).arg("--out").arg(&direct));
     assert!(
         err.contains("a video needs its detections: --det FILE"),
         "{err}"
@@ -148,16 +141,15 @@ fn a_video_becomes_a_sequence_that_tracks() {
     // A detection past the video's end, or a bad line, is named, and nothing is left behind.
     std::fs::write(&det_file, "11,-1,5,20,16,20,0.9\n").unwrap();
     let late = dir.path().join("seqs/late");
-    let run = tnt()
-        .arg("import")
-        .arg(&video)
-        .arg("--det")
-        .arg(&det_file)
-        .arg("--out")
-        .arg(&late)
-        .assert()
-        .failure();
-    let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
+    let err = failure_stderr(
+        tnt()
+            .arg("import")
+            .arg(&video)
+            .arg("--det")
+            .arg(&det_file)
+            .arg("--out")
+            .arg(&late),
+    );
     assert!(
         err.contains("dets.txt:1: frame 11 is outside 1..=10"),
         "{err}"
@@ -172,24 +164,17 @@ fn a_video_becomes_a_sequence_that_tracks() {
         "no temporary left"
     );
     // An existing folder is not overwritten; a file that is no video is ffmpeg's error.
-    let run = tnt()
-        .arg("import")
-        .arg(&video)
-        .arg("--out")
-        .arg(&seq)
-        .assert()
-        .failure();
-    assert!(String::from_utf8_lossy(&run.get_output().stderr).contains("already exists"));
+    let err = failure_stderr(tnt().arg("import").arg(&video).arg("--out").arg(&seq));
+    assert!(err.contains("already exists"), "{err}");
     let junk = dir.path().join("junk.mp4");
     std::fs::write(&junk, "not a video").unwrap();
-    let run = tnt()
-        .arg("import")
-        .arg(&junk)
-        .arg("--out")
-        .arg(dir.path().join("j"))
-        .assert()
-        .failure();
-    let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
+    let err = failure_stderr(
+        tnt()
+            .arg("import")
+            .arg(&junk)
+            .arg("--out")
+            .arg(dir.path().join("j")),
+    );
     assert!(err.contains("ffmpeg could not decode"), "{err}");
     assert!(err.contains("junk.mp4"), "{err}");
 }
@@ -199,15 +184,14 @@ fn without_ffmpeg_the_error_says_to_install_it() {
     let dir = tempfile::tempdir().unwrap();
     let video = dir.path().join("clip.mp4");
     std::fs::write(&video, "stand-in bytes: ffmpeg is never reached").unwrap();
-    let run = tnt()
-        .env("PATH", dir.path())
-        .arg("import")
-        .arg(&video)
-        .arg("--out")
-        .arg(dir.path().join("seq"))
-        .assert()
-        .failure();
-    let err = String::from_utf8_lossy(&run.get_output().stderr).to_string();
+    let err = failure_stderr(
+        tnt()
+            .env("PATH", dir.path())
+            .arg("import")
+            .arg(&video)
+            .arg("--out")
+            .arg(dir.path().join("seq")),
+    );
     assert!(err.contains("install ffmpeg"), "{err}");
     assert!(!dir.path().join("seq").exists());
 }
