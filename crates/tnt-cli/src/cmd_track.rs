@@ -39,8 +39,8 @@ the border stages are off, unless --image-size gives the size.
 
 A video given as the input (.mp4, .mkv, .avi, .mov, ...) needs --det FILE, its detections; its
 frames are decoded by the `ffmpeg` binary into a temporary folder (under $TMPDIR, removed at the
-end) exactly as `tnt import` makes a sequence, and used for appearance and camera motion. The
-output is <VIDEO STEM>.txt. To track the same video again, or render it, `tnt import` it once.")]
+end; one left by a killed run is removed by the next) exactly as `tnt import` makes a sequence,
+and used for appearance and camera motion. The output is <VIDEO STEM>.txt. To track the same video again, or render it, `tnt import` it once.")]
 pub struct TrackArgs {
     /// A benchmark root (folder of sequences, or with a train/ folder), one sequence folder, one
     /// detection file, or a video (with --det FILE).
@@ -252,10 +252,13 @@ fn inputs(input: &Path, a: &TrackArgs) -> Result<(Vec<SeqDir>, PathBuf, Option<T
             .map(|s| s.to_string_lossy().into_owned())
             .filter(|s| !s.trim().is_empty())
             .unwrap_or_else(|| "video".into());
+        remove_stale_video_folders(&std::env::temp_dir());
         let tmp = tempfile::Builder::new()
-            .prefix("tnt-video-")
+            .prefix(VIDEO_PREFIX)
             .tempdir()
             .context("making a temporary folder for the video's frames")?;
+        std::fs::write(tmp.path().join(OWNER_FILE), std::process::id().to_string())
+            .with_context(|| format!("writing {}", tmp.path().join(OWNER_FILE).display()))?;
         let dir = tmp.path().join(&stem);
         let summary = crate::cmd_import::make_sequence(&crate::cmd_import::ImportArgs {
             video: input.to_path_buf(),
@@ -283,6 +286,49 @@ fn inputs(input: &Path, a: &TrackArgs) -> Result<(Vec<SeqDir>, PathBuf, Option<T
         (seq.info.im_width, seq.info.im_height) = (Some(w), Some(h));
     }
     Ok((vec![seq], det, None))
+}
+
+/// Name prefix of the temporary folders that hold a video's frames while it is tracked.
+const VIDEO_PREFIX: &str = "tnt-video-";
+
+/// File in such a folder naming the process id of the `tnt` that made it.
+const OWNER_FILE: &str = "owner.pid";
+
+/// Removes the video folders that an earlier `tnt track VIDEO` left in `tmp` when it was killed
+/// (SIGKILL, power loss): those whose owner process no longer runs. Where processes cannot be
+/// looked up (no `/proc`), or a folder has no readable owner, it is left alone.
+fn remove_stale_video_folders(tmp: &Path) {
+    let proc_root = Path::new("/proc");
+    if !proc_root.join("self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(tmp) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        if !entry
+            .file_name()
+            .to_string_lossy()
+            .starts_with(VIDEO_PREFIX)
+        {
+            continue;
+        }
+        let dir = entry.path();
+        let owner = std::fs::read_to_string(dir.join(OWNER_FILE))
+            .ok()
+            .and_then(|s| s.trim().parse::<u32>().ok());
+        if let Some(pid) = owner {
+            if pid != std::process::id() && !proc_root.join(pid.to_string()).exists() {
+                match std::fs::remove_dir_all(&dir) {
+                    Ok(()) => tracing::info!(
+                        "removed {}, left by a killed `tnt track` (process {pid})",
+                        dir.display()
+                    ),
+                    Err(e) => tracing::warn!("cannot remove stale {}: {e}", dir.display()),
+                }
+            }
+        }
+    }
 }
 
 /// Runs `tnt track`.

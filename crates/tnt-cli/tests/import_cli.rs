@@ -109,8 +109,21 @@ fn a_video_becomes_a_sequence_that_tracks() {
     assert_eq!((res.lines().count(), ids.len()), (10, 1), "{res}");
     // `tnt track VIDEO --det FILE` does the same in one step, its frames in a temporary folder
     // that is gone afterwards; without --det it says what it needs.
+    // A folder left by a killed run (its owner process is gone) is removed first; one whose
+    // owner still runs, and one that names no owner, are not.
     let tmp = dir.path().join("tmp");
-    std::fs::create_dir_all(&tmp).unwrap();
+    let mut dead = std::process::Command::new("true").spawn().unwrap();
+    dead.wait().unwrap();
+    for (name, owner) in [
+        ("tnt-video-dead", Some(dead.id())),
+        ("tnt-video-live", Some(std::process::id())),
+        ("tnt-video-anon", None),
+    ] {
+        std::fs::create_dir_all(tmp.join(name).join("seq/img1")).unwrap();
+        if let Some(pid) = owner {
+            std::fs::write(tmp.join(name).join("owner.pid"), pid.to_string()).unwrap();
+        }
+    }
     let direct = dir.path().join("direct");
     tnt()
         .env("TMPDIR", &tmp)
@@ -127,10 +140,19 @@ fn a_video_becomes_a_sequence_that_tracks() {
         std::fs::read_to_string(direct.join("clip.txt")).unwrap(),
         res
     );
+    let mut left: Vec<String> = std::fs::read_dir(&tmp)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    let expected = if Path::new("/proc/self").exists() {
+        vec!["tnt-video-anon", "tnt-video-live"]
+    } else {
+        vec!["tnt-video-anon", "tnt-video-dead", "tnt-video-live"]
+    };
     assert_eq!(
-        std::fs::read_dir(&tmp).unwrap().count(),
-        0,
-        "frames removed"
+        left, expected,
+        "frames removed, and only the stale folder with them"
     );
     let err = failure_stderr(tnt().arg("track").arg(&video).arg("--out").arg(&direct));
     assert!(
