@@ -55,6 +55,10 @@ pub struct EvalArgs {
     /// colour per tracker (combined over the sequences).
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<std::path::PathBuf>,
+    /// Also write TrackEval's own result files, DIR/<TRACKER>/pedestrian_summary.txt and
+    /// pedestrian_detailed.csv, as TrackEval 1.3.0 writes them (for scripts that read them).
+    #[arg(long, value_name = "DIR")]
+    pub trackeval_out: Option<PathBuf>,
     /// Write the output to this file (atomically) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -161,6 +165,11 @@ pub fn run(a: EvalArgs) -> Result<()> {
         );
         tnt_mot::records::write_atomic(p, crate::plot::to_svg(&results, &caption).as_bytes())?;
         eprintln!("wrote {}", p.display());
+    }
+    if let Some(dir) = &a.trackeval_out {
+        for p in crate::trackeval_files::write_all(dir, &results)? {
+            eprintln!("wrote {}", p.display());
+        }
     }
     match a.out {
         Some(p) => tnt_mot::records::write_atomic(&p, text.as_bytes())?,

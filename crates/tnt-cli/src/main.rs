@@ -18,6 +18,7 @@ mod nn;
 mod plot;
 mod report;
 mod settings;
+mod trackeval_files;
 
 use clap::{Parser, Subcommand};
 

@@ -235,3 +235,85 @@ fn a_gt_file_and_a_tracker_file_score_one_sequence() {
         "{err}"
     );
 }
+
+/// Compares a `pedestrian_detailed.csv` with TrackEval's: the same header and rows, every
+/// integer and name equal, every float within 1e-9 (relative; the sums' last bits may differ).
+fn assert_detailed_matches(ours: &str, theirs: &str) {
+    let rows = |t: &str| -> Vec<Vec<String>> {
+        t.split("\r\n")
+            .filter(|l| !l.is_empty())
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let (a, b) = (rows(ours), rows(theirs));
+    assert_eq!(a[0], b[0], "header");
+    assert_eq!(a.len(), b.len(), "rows");
+    for (ra, rb) in a.iter().zip(&b).skip(1) {
+        assert_eq!(ra.len(), rb.len());
+        for ((h, x), y) in a[0].iter().zip(ra).zip(rb) {
+            let float = y.contains(['.', 'e', 'n']) && y != &rb[0];
+            if !float || x == y {
+                assert_eq!(x, y, "{} {h}", rb[0]);
+                continue;
+            }
+            // A float must look like one (Python's repr) and agree to 1e-9.
+            assert!(
+                x.contains(['.', 'e', 'n']),
+                "{} {h}: {x} against {y}",
+                rb[0]
+            );
+            let (u, v): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+            assert!(
+                (u - v).abs() <= 1e-9 * v.abs().max(1.0),
+                "{} {h}: {x} against {y}",
+                rb[0]
+            );
+        }
+    }
+}
+
+#[test]
+fn trackeval_files_are_written_as_trackeval_writes_them() {
+    // The fixtures are TrackEval 1.3.0's own files (scripts/reference/trackeval_files.py).
+    let want = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../tnt-mot/tests/data/trackeval_files");
+    let fixtures =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tnt-mot/tests/data/trackers");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("results");
+    for (gt, frames, tracker, name) in [
+        ("MOT17/train", "all", "sort", "MOT17-all-sort"),
+        (
+            "MOT15/train/PETS09-S2L1",
+            "second-half",
+            "bytetrack",
+            "MOT15-second-half-bytetrack",
+        ),
+    ] {
+        eval(&shared().join(gt), &fixtures.join(tracker))
+            .args(["--frames", frames, "--format", "csv", "--trackeval-out"])
+            .arg(&out)
+            .assert()
+            .success();
+        let read = |p: std::path::PathBuf| std::fs::read_to_string(&p).unwrap();
+        // The summary holds 5 significant digits: byte for byte TrackEval's.
+        assert_eq!(
+            read(out.join(tracker).join("pedestrian_summary.txt")),
+            read(want.join(name).join("pedestrian_summary.txt")),
+            "{name}"
+        );
+        assert_detailed_matches(
+            &read(out.join(tracker).join("pedestrian_detailed.csv")),
+            &read(want.join(name).join("pedestrian_detailed.csv")),
+        );
+    }
+    // Two trackers of one name would share a folder: refused, naming the name.
+    let err = common::failure_stderr(
+        eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
+            .arg("--tracker")
+            .arg(fixtures.join("sort"))
+            .arg("--trackeval-out")
+            .arg(&out),
+    );
+    assert!(err.contains("two trackers are named `sort`"), "{err}");
+}
