@@ -45,6 +45,11 @@ pub struct EvalArgs {
     /// Frame numbering of tracker files when --frames selects part of a sequence.
     #[arg(long, value_enum, default_value_t = NumberingArg::Auto)]
     pub tracker_numbering: NumberingArg,
+    /// Whose rules score the results: TrackEval's (the official metrics: HOTA, CLEAR, Identity,
+    /// with MOTChallenge preprocessing) or py-motmetrics' `eval_motchallenge` (CLEAR MOT and IDF1
+    /// as that tool computes them, for comparison with numbers it gave).
+    #[arg(long, value_enum, default_value_t = Protocol::Trackeval)]
+    pub protocol: Protocol,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -62,6 +67,15 @@ pub struct EvalArgs {
     /// Write the output to this file (atomically) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// Which tool's evaluation rules `tnt eval` follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Protocol {
+    /// TrackEval 1.3.0 (`MotChallenge2DBox`): HOTA, CLEAR MOT, Identity and Count.
+    Trackeval,
+    /// py-motmetrics 1.4.0 (`motmetrics.apps.eval_motchallenge`): its MOTChallenge metrics.
+    Motmetrics,
 }
 
 /// CLI spelling of [`Numbering`].
@@ -142,6 +156,28 @@ pub fn run(a: EvalArgs) -> Result<()> {
     } else {
         indicatif::ProgressBar::hidden()
     };
+    if a.protocol == Protocol::Motmetrics {
+        if a.per_alpha || a.plot.is_some() || a.trackeval_out.is_some() || a.benchmark.is_some() {
+            bail!(
+                "--per-alpha, --plot, --trackeval-out and --benchmark belong to the TrackEval \
+                 protocol; py-motmetrics has no HOTA and no benchmark preprocessing"
+            );
+        }
+        let results = tnt_mot::eval::evaluate_motmetrics(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
+        bar.finish_and_clear();
+        let text = match a.format {
+            Format::Table => report::mm_table(&results),
+            Format::Json => report::mm_json(&results),
+            Format::Csv => report::mm_csv(&results),
+        };
+        return match a.out {
+            Some(p) => Ok(tnt_mot::records::write_atomic(&p, text.as_bytes())?),
+            None => {
+                print!("{text}");
+                Ok(())
+            }
+        };
+    }
     let results = tnt_mot::evaluate(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
     bar.finish_and_clear();
     for r in &results {

@@ -4,6 +4,8 @@ use std::fmt::Write as _;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{json, Map, Value as Json};
+use tnt_mot::eval::MmTrackerResult;
+use tnt_mot::motmetrics::MmCounts;
 use tnt_mot::{Metrics, TrackerResult, Value};
 
 /// Output formats of `tnt eval`.
@@ -202,6 +204,149 @@ pub fn to_table(results: &[TrackerResult]) -> String {
                 out.push('\n');
             }
             out.push('\n');
+        }
+    }
+    out
+}
+
+/// The columns of py-motmetrics' `eval_motchallenge` summary: (its metric name, its MOTChallenge
+/// header, how it formats the value: a percentage with one decimal, three decimals, or a count).
+const MM_COLUMNS: [(&str, &str, char); 18] = [
+    ("idf1", "IDF1", '%'),
+    ("idp", "IDP", '%'),
+    ("idr", "IDR", '%'),
+    ("recall", "Rcll", '%'),
+    ("precision", "Prcn", '%'),
+    ("num_unique_objects", "GT", 'i'),
+    ("mostly_tracked", "MT", 'i'),
+    ("partially_tracked", "PT", 'i'),
+    ("mostly_lost", "ML", 'i'),
+    ("num_false_positives", "FP", 'i'),
+    ("num_misses", "FN", 'i'),
+    ("num_switches", "IDs", 'i'),
+    ("num_fragmentations", "FM", 'i'),
+    ("mota", "MOTA", '%'),
+    ("motp", "MOTP", 'f'),
+    ("num_transfer", "IDt", 'i'),
+    ("num_ascend", "IDa", 'i'),
+    ("num_migrate", "IDm", 'i'),
+];
+
+/// The rows of one tracker: its sequences, then `OVERALL`.
+fn mm_rows(r: &MmTrackerResult) -> impl Iterator<Item = (&str, &MmCounts)> {
+    r.sequences
+        .iter()
+        .map(|(n, c)| (n.as_str(), c))
+        .chain(std::iter::once(("OVERALL", &r.combined)))
+}
+
+/// py-motmetrics' summary table (its MOTChallenge headers and formats: `34.8%`, MOTP `0.164`),
+/// one per tracker.
+pub fn mm_table(results: &[MmTrackerResult]) -> String {
+    let mut out = String::new();
+    for r in results {
+        let rows: Vec<(&str, Vec<String>)> = mm_rows(r)
+            .map(|(name, c)| {
+                let vals = c.summary();
+                let cells = MM_COLUMNS
+                    .iter()
+                    .map(|(key, _, kind)| {
+                        let v = vals.iter().find(|x| x.0 == *key).map_or(f64::NAN, |x| x.1);
+                        match kind {
+                            '%' => format!("{:.1}%", 100.0 * v),
+                            'f' => format!("{v:.3}"),
+                            _ => format!("{v}"),
+                        }
+                    })
+                    .collect();
+                (name, cells)
+            })
+            .collect();
+        let first = rows.iter().map(|(n, _)| n.len()).max().unwrap_or(7);
+        let widths: Vec<usize> = MM_COLUMNS
+            .iter()
+            .enumerate()
+            .map(|(k, (_, h, _))| {
+                rows.iter()
+                    .map(|(_, c)| c[k].len())
+                    .fold(h.len(), usize::max)
+            })
+            .collect();
+        let _ = writeln!(out, "motmetrics: {}", r.tracker);
+        let _ = write!(out, "{:first$}", "");
+        for ((_, h, _), w) in MM_COLUMNS.iter().zip(&widths) {
+            let _ = write!(out, " {h:>w$}");
+        }
+        out.push('\n');
+        for (name, cells) in &rows {
+            let _ = write!(out, "{name:<first$}");
+            for (c, w) in cells.iter().zip(&widths) {
+                let _ = write!(out, " {c:>w$}");
+            }
+            out.push('\n');
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn mm_json_row(c: &MmCounts) -> Json {
+    let mut o = Map::new();
+    for (k, v, count) in c.summary() {
+        o.insert(
+            k.to_string(),
+            if count { json!(v as i64) } else { json!(v) },
+        );
+    }
+    Json::Object(o)
+}
+
+/// `{"sequences": {SEQ: {metric: value}}, "combined": {...}}` in motmetrics' metric names (several
+/// trackers: `{"trackers": {NAME: ...}}`); ratios as fractions, counts as integers.
+pub fn mm_json(results: &[MmTrackerResult]) -> String {
+    let one = |r: &MmTrackerResult| {
+        let mut seqs = Map::new();
+        for (n, c) in &r.sequences {
+            seqs.insert(n.clone(), mm_json_row(c));
+        }
+        json!({ "sequences": Json::Object(seqs), "combined": mm_json_row(&r.combined) })
+    };
+    let v = if results.len() == 1 {
+        one(&results[0])
+    } else {
+        let mut t = Map::new();
+        for r in results {
+            t.insert(r.tracker.clone(), one(r));
+        }
+        json!({ "trackers": Json::Object(t) })
+    };
+    let mut s = serde_json::to_string_pretty(&v).unwrap_or_default();
+    s.push('\n');
+    s
+}
+
+/// One CSV row per tracker and sequence (`OVERALL` last), motmetrics' metric names as columns.
+pub fn mm_csv(results: &[MmTrackerResult]) -> String {
+    let names: Vec<&str> = MmCounts::default()
+        .summary()
+        .into_iter()
+        .map(|x| x.0)
+        .collect();
+    let mut out = format!("tracker,seq,{}\n", names.join(","));
+    for r in results {
+        for (name, c) in mm_rows(r) {
+            let cells: Vec<String> = c
+                .summary()
+                .into_iter()
+                .map(|(_, v, count)| {
+                    if count {
+                        format!("{}", v as i64)
+                    } else {
+                        format!("{v}")
+                    }
+                })
+                .collect();
+            let _ = writeln!(out, "{},{},{}", r.tracker, name, cells.join(","));
         }
     }
     out

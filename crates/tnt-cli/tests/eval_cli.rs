@@ -317,3 +317,67 @@ fn trackeval_files_are_written_as_trackeval_writes_them() {
     );
     assert!(err.contains("two trackers are named `sort`"), "{err}");
 }
+
+#[test]
+fn the_motmetrics_protocol_gives_py_motmetrics_numbers() {
+    // The expectations are py-motmetrics 1.4.0's own (scripts/reference/motmetrics_expectations.py).
+    let want: Value = serde_json::from_slice(
+        &std::fs::read(
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../tnt-mot/tests/data/motmetrics_expected.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let fixtures = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../tnt-mot/tests/data/trackers/bytetrack");
+    let gt = shared().join("MOT15/train/PETS09-S2L1");
+    let ours =
+        json_output(eval(&gt, &fixtures).args(["--protocol", "motmetrics", "--format", "json"]));
+    let expected = &want["bytetrack"]["MOT15"]["OVERALL"];
+    for key in [
+        "num_switches",
+        "num_fragmentations",
+        "num_misses",
+        "idtp",
+        "mostly_tracked",
+    ] {
+        assert_eq!(ours["combined"][key], expected[key], "{key}");
+    }
+    for key in ["idf1", "mota", "motp"] {
+        let (a, b) = (
+            ours["combined"][key].as_f64().unwrap(),
+            expected[key].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() < 1e-9, "{key}: {a} against {b}");
+    }
+    // The table has motmetrics' MOTChallenge headers and an OVERALL row.
+    let table = eval(&gt, &fixtures)
+        .args(["--protocol", "motmetrics"])
+        .output()
+        .unwrap();
+    let table = String::from_utf8_lossy(&table.stdout);
+    assert!(
+        table.contains("IDF1") && table.contains("IDt") && table.contains("OVERALL"),
+        "{table}"
+    );
+    // A frame selection works as for TrackEval's protocol; HOTA's options are refused.
+    let half = json_output(eval(&gt, &fixtures).args([
+        "--protocol",
+        "motmetrics",
+        "--format",
+        "json",
+        "--frames",
+        "second-half",
+    ]));
+    assert!(
+        half["combined"]["num_objects"].as_i64().unwrap()
+            < ours["combined"]["num_objects"].as_i64().unwrap()
+    );
+    let err = common::failure_stderr(eval(&gt, &fixtures).args([
+        "--protocol",
+        "motmetrics",
+        "--per-alpha",
+    ]));
+    assert!(err.contains("belong to the TrackEval protocol"), "{err}");
+}

@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use crate::benchmark::{FrameSel, SeqDir};
 use crate::error::{MotError, Result};
 use crate::metrics::{preprocess, Benchmark, Metrics};
+use crate::motmetrics::MmCounts;
 use crate::records::{load_gt, load_tracks, GtLayout, GtRecord, TrackRecord};
 
 /// How frame numbers in a tracker file relate to the selected frames.
@@ -125,6 +126,32 @@ pub fn eval_records(
     first: u32,
     last: u32,
 ) -> Result<SeqResult> {
+    let (trk, numbering) = select_tracks(tracks, tracker_file, opts, first, last)?;
+    let n = last - first + 1;
+    let g = crate::records::gt_window(&gt.records, first, last);
+    let data =
+        preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
+            MotError::Invalid(m) => {
+                MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display()))
+            }
+            e => e,
+        })?;
+    Ok(SeqResult {
+        name: gt.seq.name().to_string(),
+        metrics: Metrics::eval(&data),
+        numbering,
+    })
+}
+
+/// The tracker records of frames `first..=last`, renumbered from 1, and the numbering the file
+/// was read with (`opts.numbering`, decided per file when `Auto`).
+fn select_tracks(
+    tracks: &[TrackRecord],
+    tracker_file: &Path,
+    opts: &EvalOptions,
+    first: u32,
+    last: u32,
+) -> Result<(Vec<TrackRecord>, Numbering)> {
     let n = last - first + 1;
     let numbering = decide_numbering(opts.numbering, first, last, tracks);
     let shift = match numbering {
@@ -149,19 +176,7 @@ pub fn eval_records(
             ..*r
         })
         .collect();
-    let g = crate::records::gt_window(&gt.records, first, last);
-    let data =
-        preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
-            MotError::Invalid(m) => {
-                MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display()))
-            }
-            e => e,
-        })?;
-    Ok(SeqResult {
-        name: gt.seq.name().to_string(),
-        metrics: Metrics::eval(&data),
-        numbering,
-    })
+    Ok((trk, numbering))
 }
 
 /// Where a tracker keeps its result for a sequence: `<dir>/<SEQ>.txt`, TrackEval's `<dir>/data/<SEQ>.txt`,
@@ -184,6 +199,37 @@ pub fn tracker_file(dir: &Path, seq: &str) -> Result<PathBuf> {
     })
 }
 
+/// Runs `score(gt, tracker file)` for every (tracker, sequence) pair in parallel, calling
+/// `progress` after each; returns, per tracker in order, its results per sequence in order.
+fn score_pairs<T: Send>(
+    gts: &[GtSeq],
+    trackers: &[PathBuf],
+    progress: &(dyn Fn() + Sync),
+    score: impl Fn(&GtSeq, &Path) -> Result<T> + Sync,
+) -> Result<Vec<Vec<T>>> {
+    let jobs: Vec<(usize, usize)> = (0..trackers.len())
+        .flat_map(|t| (0..gts.len()).map(move |s| (t, s)))
+        .collect();
+    let results: Vec<Result<T>> = jobs
+        .par_iter()
+        .map(|&(t, s)| {
+            let file = tracker_file(&trackers[t], gts[s].seq.name())?;
+            let r = score(&gts[s], &file);
+            progress();
+            r
+        })
+        .collect();
+    let mut it = results.into_iter();
+    trackers
+        .iter()
+        .map(|_| {
+            (0..gts.len())
+                .map(|_| it.next().expect("one result per job"))
+                .collect()
+        })
+        .collect()
+}
+
 /// Scores several trackers (result folders, or result files when there is one sequence) on several
 /// sequences, in parallel over every (tracker, sequence) pair. `progress` is called once per
 /// finished pair.
@@ -193,37 +239,71 @@ pub fn evaluate(
     opts: &EvalOptions,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<TrackerResult>> {
-    let jobs: Vec<(usize, usize)> = (0..trackers.len())
-        .flat_map(|t| (0..gts.len()).map(move |s| (t, s)))
-        .collect();
-    let results: Vec<Result<SeqResult>> = jobs
-        .par_iter()
-        .map(|&(t, s)| {
-            let file = tracker_file(&trackers[t], gts[s].seq.name())?;
-            let r = eval_sequence(&gts[s], &file, opts);
-            progress();
-            r
+    let per_tracker = score_pairs(gts, trackers, progress, |gt, file| {
+        eval_sequence(gt, file, opts)
+    })?;
+    Ok(trackers
+        .iter()
+        .zip(per_tracker)
+        .map(|(dir, sequences)| {
+            let all: Vec<Metrics> = sequences.iter().map(|s| s.metrics.clone()).collect();
+            TrackerResult {
+                tracker: tracker_name(dir),
+                combined: Metrics::combine(&all),
+                sequences,
+            }
         })
-        .collect();
-    let mut it = results.into_iter();
-    let mut out = Vec::with_capacity(trackers.len());
-    for dir in trackers {
-        let sequences = (0..gts.len())
-            .map(|_| it.next().expect("one result per job"))
-            .collect::<Result<Vec<_>>>()?;
-        let all: Vec<Metrics> = sequences.iter().map(|s| s.metrics.clone()).collect();
-        out.push(TrackerResult {
-            tracker: dir
-                .file_name()
-                .filter(|_| dir.is_dir())
-                .or_else(|| dir.file_stem())
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| dir.display().to_string()),
-            combined: Metrics::combine(&all),
+        .collect())
+}
+
+/// One tracker's py-motmetrics counts per sequence (in the order given) and overall.
+#[derive(Debug, Clone)]
+pub struct MmTrackerResult {
+    /// Tracker name (its folder name).
+    pub tracker: String,
+    /// (sequence name, its counts).
+    pub sequences: Vec<(String, MmCounts)>,
+    /// All sequences summed, as `compute_many(..., generate_overall=True)` sums them.
+    pub combined: MmCounts,
+}
+
+/// Scores trackers as py-motmetrics' `eval_motchallenge` does ([`crate::motmetrics`]) instead of
+/// TrackEval, over the same files, frame selection and numbering rules as [`evaluate`].
+pub fn evaluate_motmetrics(
+    gts: &[GtSeq],
+    trackers: &[PathBuf],
+    opts: &EvalOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<MmTrackerResult>> {
+    let per_tracker = score_pairs(gts, trackers, progress, |gt, file| {
+        let len = gt.seq.info.seq_length;
+        let (first, last) = opts.frames.resolve(len)?;
+        let tracks = load_tracks(file, Some(len))?;
+        let (trk, _) = select_tracks(&tracks, file, opts, first, last)?;
+        let g = crate::records::gt_window(&gt.records, first, last);
+        Ok((
+            gt.seq.name().to_string(),
+            crate::motmetrics::eval_sequence(&g, &trk),
+        ))
+    })?;
+    Ok(trackers
+        .iter()
+        .zip(per_tracker)
+        .map(|(dir, sequences)| MmTrackerResult {
+            tracker: tracker_name(dir),
+            combined: MmCounts::combine(sequences.iter().map(|(_, c)| c)),
             sequences,
-        });
-    }
-    Ok(out)
+        })
+        .collect())
+}
+
+/// A tracker's name in reports: its folder's name, or a result file's stem.
+fn tracker_name(dir: &Path) -> String {
+    dir.file_name()
+        .filter(|_| dir.is_dir())
+        .or_else(|| dir.file_stem())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string())
 }
 
 /// Loads the ground truth of several sequences in parallel.

@@ -8,6 +8,7 @@ pub mod benchmark;
 pub mod error;
 pub mod eval;
 pub mod metrics;
+pub mod motmetrics;
 pub mod records;
 pub mod rng;
 pub mod seqinfo;

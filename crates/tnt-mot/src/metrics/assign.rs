@@ -20,6 +20,33 @@ impl Assigner {
     }
 }
 
+/// The largest total weight of one-to-one matches among the pairs `ends` (gt id in `0..ng`, tracker
+/// id in `0..nt`) weighted by `weight`: an exact assignment per connected component of the pairs.
+pub fn max_matched(ng: usize, nt: usize, ends: &[(usize, usize)], weight: &[f64]) -> f64 {
+    let mut assigner = Assigner::default();
+    let mut score = Vec::new();
+    let mut total = 0.0;
+    for c in components(ng, nt, ends) {
+        if let [k] = c.edges[..] {
+            total += weight[k];
+            continue;
+        }
+        let nc = c.right.len();
+        score.clear();
+        score.resize(c.left.len() * nc, 0.0);
+        for (&k, &(r, col)) in c.edges.iter().zip(&c.local) {
+            score[r * nc + col] = weight[k];
+        }
+        let (rows, cols) = assigner.maximize(c.left.len(), nc, &score);
+        total += rows
+            .iter()
+            .zip(&cols)
+            .map(|(&r, &col)| score[r * nc + col])
+            .sum::<f64>();
+    }
+    total
+}
+
 /// One connected component of a bipartite graph, with its nodes numbered locally.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Component {

@@ -1,6 +1,6 @@
 //! Identity metrics (IDF1, IDR, IDP; Ristani et al. 2016) as TrackEval's `metrics/identity.py` computes them.
 
-use super::assign::{components, Assigner};
+use super::assign::max_matched;
 use super::pairs::PairIndex;
 use super::preprocess::SeqData;
 
@@ -22,33 +22,6 @@ pub struct Identity {
 }
 
 const THRESHOLD: f64 = 0.5;
-
-/// The largest total weight of one-to-one matches among the pairs `ends` (gt id in `0..ng`, tracker
-/// id in `0..nt`) weighted by `weight`: an exact assignment per connected component of the pairs.
-fn max_matched(ng: usize, nt: usize, ends: &[(usize, usize)], weight: &[f64]) -> f64 {
-    let mut assigner = Assigner::default();
-    let mut score = Vec::new();
-    let mut total = 0.0;
-    for c in components(ng, nt, ends) {
-        if let [k] = c.edges[..] {
-            total += weight[k];
-            continue;
-        }
-        let nc = c.right.len();
-        score.clear();
-        score.resize(c.left.len() * nc, 0.0);
-        for (&k, &(r, col)) in c.edges.iter().zip(&c.local) {
-            score[r * nc + col] = weight[k];
-        }
-        let (rows, cols) = assigner.maximize(c.left.len(), nc, &score);
-        total += rows
-            .iter()
-            .zip(&cols)
-            .map(|(&r, &col)| score[r * nc + col])
-            .sum::<f64>();
-    }
-    total
-}
 
 impl Identity {
     /// Evaluates one preprocessed sequence: TrackEval's min-cost bipartite identity matching, solved
