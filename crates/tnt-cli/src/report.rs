@@ -253,6 +253,7 @@ pub fn mm_table(results: &[MmTrackerResult]) -> String {
                     .map(|(key, _, kind)| {
                         let v = vals.iter().find(|x| x.0 == *key).map_or(f64::NAN, |x| x.1);
                         match kind {
+                            _ if v.is_nan() => "NaN".into(),
                             '%' => format!("{:.1}%", 100.0 * v),
                             'f' => format!("{v:.3}"),
                             _ => format!("{v}"),
