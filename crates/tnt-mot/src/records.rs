@@ -379,6 +379,23 @@ pub fn write_tracks(path: &Path, records: &[TrackRecord]) -> Result<()> {
 
 /// Writes `bytes` to `path` so that readers see either the old file or the whole new one, never a part.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    // A rename would replace what `path` names: a device or pipe (`/dev/null`, `/dev/stdout`, a
+    // FIFO) is written in place instead, and a symbolic link has its target replaced, not itself.
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        return std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .and_then(|mut f| f.write_all(bytes))
+            .map_err(|e| MotError::io(path, e));
+    }
+    let resolved;
+    let path = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() && path.exists() => {
+            resolved = std::fs::canonicalize(path).map_err(|e| MotError::io(path, e))?;
+            resolved.as_path()
+        }
+        _ => path,
+    };
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => std::path::PathBuf::from("."),
@@ -409,6 +426,46 @@ mod tests {
 
     fn p() -> PathBuf {
         PathBuf::from("t.txt")
+    }
+
+    #[test]
+    fn atomic_writes_keep_links_and_special_files() {
+        let dir = tempfile::tempdir().unwrap();
+        // A plain file is replaced whole.
+        let file = dir.path().join("out.txt");
+        write_atomic(&file, b"old").unwrap();
+        write_atomic(&file, b"new").unwrap();
+        assert_eq!(std::fs::read(&file).unwrap(), b"new");
+        // A symbolic link stays a link; its target gets the bytes.
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("link.txt");
+            std::os::unix::fs::symlink(&file, &link).unwrap();
+            write_atomic(&link, b"through").unwrap();
+            assert!(std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink());
+            assert_eq!(std::fs::read(&file).unwrap(), b"through");
+        }
+        // A named pipe (as /dev/stdout or /dev/null would be) is written into, not replaced by a
+        // regular file. The reader is joined only once the pipe is known to be still there.
+        #[cfg(unix)]
+        if std::process::Command::new("mkfifo")
+            .arg(dir.path().join("pipe"))
+            .status()
+            .is_ok_and(|s| s.success())
+        {
+            use std::os::unix::fs::FileTypeExt;
+            let pipe = dir.path().join("pipe");
+            let reader = {
+                let pipe = pipe.clone();
+                std::thread::spawn(move || std::fs::read(pipe).unwrap())
+            };
+            write_atomic(&pipe, b"piped").unwrap();
+            assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo());
+            assert_eq!(reader.join().unwrap(), b"piped");
+        }
     }
 
     #[test]

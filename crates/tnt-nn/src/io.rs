@@ -50,10 +50,23 @@ impl TrackletNet {
         Ok(canonical_header(bytes))
     }
 
-    /// Saves to `path` atomically (a temporary file in the same folder, then a rename).
+    /// Saves to `path` atomically (a temporary file in the same folder, then a rename); a device
+    /// or pipe is written in place.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let bytes = self.to_bytes()?;
+        let io_err = |e| NnError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        };
+        // A device or pipe (`/dev/null`) is written in place: a rename would replace it.
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+            return std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .and_then(|mut f| f.write_all(&bytes))
+                .map_err(io_err);
+        }
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -67,10 +80,7 @@ impl TrackletNet {
         };
         write().map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
-            NnError::Io {
-                path: path.to_path_buf(),
-                source: e,
-            }
+            io_err(e)
         })
     }
 
