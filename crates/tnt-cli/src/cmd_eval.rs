@@ -172,13 +172,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             Format::Json => report::mm_json(&results),
             Format::Csv => report::mm_csv(&results),
         };
-        return match a.out {
-            Some(p) => Ok(tnt_mot::records::write_atomic(&p, text.as_bytes())?),
-            None => {
-                print!("{text}");
-                Ok(())
-            }
-        };
+        return emit(a.out.as_deref(), &text);
     }
     let results = tnt_mot::evaluate(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
     bar.finish_and_clear();
@@ -209,8 +203,13 @@ pub fn run(a: EvalArgs) -> Result<()> {
             eprintln!("wrote {}", p.display());
         }
     }
-    match a.out {
-        Some(p) => tnt_mot::records::write_atomic(&p, text.as_bytes())?,
+    emit(a.out.as_deref(), &text)
+}
+
+/// Writes the report to `out` (atomically), or prints it.
+fn emit(out: Option<&Path>, text: &str) -> Result<()> {
+    match out {
+        Some(p) => tnt_mot::records::write_atomic(p, text.as_bytes())?,
         None => print!("{text}"),
     }
     Ok(())

@@ -111,10 +111,19 @@ fn decide_numbering(mode: Numbering, first: u32, last: u32, tracks: &[TrackRecor
 
 /// Scores one tracker file on one sequence.
 pub fn eval_sequence(gt: &GtSeq, tracker_file: &Path, opts: &EvalOptions) -> Result<SeqResult> {
+    let (tracks, first, last) = load_selected(gt, tracker_file, opts)?;
+    eval_records(gt, &tracks, tracker_file, opts, first, last)
+}
+
+/// A tracker file's records, and the frames `first..=last` that `opts` selects of `gt`'s sequence.
+fn load_selected(
+    gt: &GtSeq,
+    tracker_file: &Path,
+    opts: &EvalOptions,
+) -> Result<(Vec<TrackRecord>, u32, u32)> {
     let len = gt.seq.info.seq_length;
     let (first, last) = opts.frames.resolve(len)?;
-    let tracks = load_tracks(tracker_file, Some(len))?;
-    eval_records(gt, &tracks, tracker_file, opts, first, last)
+    Ok((load_tracks(tracker_file, Some(len))?, first, last))
 }
 
 /// Scores in-memory tracker records on one sequence (frames as in `tracker_file`'s numbering).
@@ -126,9 +135,8 @@ pub fn eval_records(
     first: u32,
     last: u32,
 ) -> Result<SeqResult> {
-    let (trk, numbering) = select_tracks(tracks, tracker_file, opts, first, last)?;
+    let (g, trk, numbering) = select(gt, tracks, tracker_file, opts, first, last)?;
     let n = last - first + 1;
-    let g = crate::records::gt_window(&gt.records, first, last);
     let data =
         preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
             MotError::Invalid(m) => {
@@ -143,15 +151,16 @@ pub fn eval_records(
     })
 }
 
-/// The tracker records of frames `first..=last`, renumbered from 1, and the numbering the file
-/// was read with (`opts.numbering`, decided per file when `Auto`).
-fn select_tracks(
+/// The ground truth and tracker records of frames `first..=last`, both renumbered from 1, and the
+/// numbering the tracker file was read with (`opts.numbering`, decided per file when `Auto`).
+fn select(
+    gt: &GtSeq,
     tracks: &[TrackRecord],
     tracker_file: &Path,
     opts: &EvalOptions,
     first: u32,
     last: u32,
-) -> Result<(Vec<TrackRecord>, Numbering)> {
+) -> Result<(Vec<GtRecord>, Vec<TrackRecord>, Numbering)> {
     let n = last - first + 1;
     let numbering = decide_numbering(opts.numbering, first, last, tracks);
     let shift = match numbering {
@@ -176,7 +185,8 @@ fn select_tracks(
             ..*r
         })
         .collect();
-    Ok((trk, numbering))
+    let g = crate::records::gt_window(&gt.records, first, last);
+    Ok((g, trk, numbering))
 }
 
 /// Where a tracker keeps its result for a sequence: `<dir>/<SEQ>.txt`, TrackEval's `<dir>/data/<SEQ>.txt`,
@@ -276,11 +286,8 @@ pub fn evaluate_motmetrics(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<MmTrackerResult>> {
     let per_tracker = score_pairs(gts, trackers, progress, |gt, file| {
-        let len = gt.seq.info.seq_length;
-        let (first, last) = opts.frames.resolve(len)?;
-        let tracks = load_tracks(file, Some(len))?;
-        let (trk, _) = select_tracks(&tracks, file, opts, first, last)?;
-        let g = crate::records::gt_window(&gt.records, first, last);
+        let (tracks, first, last) = load_selected(gt, file, opts)?;
+        let (g, trk, _) = select(gt, &tracks, file, opts, first, last)?;
         Ok((
             gt.seq.name().to_string(),
             crate::motmetrics::eval_sequence(&g, &trk),
