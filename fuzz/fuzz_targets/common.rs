@@ -37,6 +37,7 @@ pub fn tracks_as_gt(trk: &[TrackRecord]) -> Vec<GtRecord> {
             id: t.id,
             bbox: t.bbox,
             consider: true,
+            mark: 1.0,
             class: tnt_mot::records::PEDESTRIAN,
             visibility: 1.0,
         })

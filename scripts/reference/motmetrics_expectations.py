@@ -15,7 +15,10 @@ them. It writes crates/tnt-mot/tests/data/motmetrics_expected.json:
 
     { "<tracker>": { "<benchmark>": { "<SEQ>" or "OVERALL": { "<metric>": value } } } }
 
-with motmetrics' own metric names; floats in full repr precision, counts as ints.
+with motmetrics' own metric names; floats in full repr precision, counts as ints. It also writes
+crates/tnt-mot/tests/data/motmetrics_tables/<tracker>-<benchmark>.txt: the table that
+eval_motchallenge prints for those sequences (`mm.io.render_summary` with the metrics host's
+formatters and MOTChallenge names, rows in the sequences' sorted order), byte for byte.
 """
 
 import argparse
@@ -39,6 +42,7 @@ METRICS = list(mm.metrics.motchallenge_metrics) + [
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(FIXTURE_ROOT, "motmetrics_expected.json"))
+    ap.add_argument("--tables", default=os.path.join(FIXTURE_ROOT, "motmetrics_tables"))
     a = ap.parse_args()
     out = {}
     mh = mm.metrics.create()
@@ -61,6 +65,11 @@ def main():
                         "mostly_tracked", "partially_tracked", "mostly_lost", "idtp", "idfn", "idfp") else float(v)
                 rows[name] = vals
             out[tracker][bench] = rows
+            shown = summary[list(mm.metrics.motchallenge_metrics)]
+            table = mm.io.render_summary(shown, formatters=mh.formatters, namemap=mm.io.motchallenge_metric_names)
+            os.makedirs(a.tables, exist_ok=True)
+            with open(os.path.join(a.tables, "%s-%s.txt" % (tracker, bench)), "w") as fp:
+                fp.write(table + "\n")
             print(tracker, bench, "OVERALL idf1 %.4f mota %.4f" % (rows["OVERALL"]["idf1"], rows["OVERALL"]["mota"]))
     with open(a.out, "w") as fp:
         json.dump(out, fp, indent=1, sort_keys=True)

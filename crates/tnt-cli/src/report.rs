@@ -210,7 +210,8 @@ pub fn to_table(results: &[TrackerResult]) -> String {
 }
 
 /// The columns of py-motmetrics' `eval_motchallenge` summary: (its metric name, its MOTChallenge
-/// header, how it formats the value: a percentage with one decimal, three decimals, or a count).
+/// header, how it formats the value: a percentage with one decimal, three decimals, a count, or a
+/// count that motmetrics gives no formatter, so that pandas prints it with a sign space).
 const MM_COLUMNS: [(&str, &str, char); 18] = [
     ("idf1", "IDF1", '%'),
     ("idp", "IDP", '%'),
@@ -224,7 +225,7 @@ const MM_COLUMNS: [(&str, &str, char); 18] = [
     ("num_false_positives", "FP", 'i'),
     ("num_misses", "FN", 'i'),
     ("num_switches", "IDs", 'i'),
-    ("num_fragmentations", "FM", 'i'),
+    ("num_fragmentations", "FM", 'p'),
     ("mota", "MOTA", '%'),
     ("motp", "MOTP", 'f'),
     ("num_transfer", "IDt", 'i'),
@@ -256,6 +257,8 @@ pub fn mm_table(results: &[MmTrackerResult]) -> String {
                             _ if v.is_nan() => "NaN".into(),
                             '%' => format!("{:.1}%", 100.0 * v),
                             'f' => format!("{v:.3}"),
+                            // pandas' own integer format, `{x: d}`.
+                            'p' if v >= 0.0 => format!(" {v}"),
                             _ => format!("{v}"),
                         }
                     })
@@ -263,11 +266,20 @@ pub fn mm_table(results: &[MmTrackerResult]) -> String {
                 (name, cells)
             })
             .collect();
+        // pandas' `to_string`: a numeric column without a formatter gets a space before its
+        // header too.
+        let headers: Vec<String> = MM_COLUMNS
+            .iter()
+            .map(|(_, h, kind)| match kind {
+                'p' => format!(" {h}"),
+                _ => h.to_string(),
+            })
+            .collect();
         let first = rows.iter().map(|(n, _)| n.len()).max().unwrap_or(7);
-        let widths: Vec<usize> = MM_COLUMNS
+        let widths: Vec<usize> = headers
             .iter()
             .enumerate()
-            .map(|(k, (_, h, _))| {
+            .map(|(k, h)| {
                 rows.iter()
                     .map(|(_, c)| c[k].len())
                     .fold(h.len(), usize::max)
@@ -275,7 +287,7 @@ pub fn mm_table(results: &[MmTrackerResult]) -> String {
             .collect();
         let _ = writeln!(out, "motmetrics: {}", r.tracker);
         let _ = write!(out, "{:first$}", "");
-        for ((_, h, _), w) in MM_COLUMNS.iter().zip(&widths) {
+        for (h, w) in headers.iter().zip(&widths) {
             let _ = write!(out, " {h:>w$}");
         }
         out.push('\n');

@@ -393,3 +393,35 @@ fn the_motmetrics_protocol_gives_py_motmetrics_numbers() {
     ]));
     assert!(err.contains("belong to the TrackEval protocol"), "{err}");
 }
+
+#[test]
+fn the_motmetrics_table_is_the_one_eval_motchallenge_prints() {
+    // The tables were printed by py-motmetrics 1.4.0 itself (render_summary with its formatters and
+    // MOTChallenge names: scripts/reference/motmetrics_expectations.py); `tnt` adds one title line
+    // per tracker and a blank line after each table.
+    let data = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tnt-mot/tests/data");
+    for tracker in ["iou", "sort", "bytetrack", "gt", "noisy"] {
+        for (bench, gt) in [
+            ("MOT17", shared().join("MOT17/train")),
+            ("MOT15", shared().join("MOT15/train/PETS09-S2L1")),
+        ] {
+            let want = std::fs::read_to_string(
+                data.join("motmetrics_tables")
+                    .join(format!("{tracker}-{bench}.txt")),
+            )
+            .unwrap();
+            let out = eval(&gt, &data.join("trackers").join(tracker))
+                .args(["--protocol", "motmetrics"])
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{tracker} {bench}");
+            let got = String::from_utf8(out.stdout).unwrap();
+            let title = format!("motmetrics: {tracker}\n");
+            let table = got
+                .strip_prefix(&title)
+                .and_then(|t| t.strip_suffix('\n'))
+                .unwrap_or_else(|| panic!("{tracker} {bench}: {got}"));
+            assert_eq!(table, want, "{tracker} {bench}");
+        }
+    }
+}

@@ -362,9 +362,9 @@ fn assign(no: usize, nh: usize, dist: &[Option<f64>]) -> (Vec<usize>, Vec<usize>
 }
 
 /// Evaluates one sequence as `eval_motchallenge` does: ground-truth rows whose column 7 is >= 1
-/// (`consider`, any class), tracker rows whose confidence is >= -1, every frame that holds either.
+/// (`mark`, any class), tracker rows whose confidence is >= -1, every frame that holds either.
 pub fn eval_sequence(gt: &[GtRecord], tracks: &[TrackRecord]) -> MmCounts {
-    let mut g: Vec<&GtRecord> = gt.iter().filter(|r| r.consider).collect();
+    let mut g: Vec<&GtRecord> = gt.iter().filter(|r| r.mark >= 1.0).collect();
     let mut t: Vec<&TrackRecord> = tracks.iter().filter(|r| r.score >= -1.0).collect();
     g.sort_by_key(|r| r.frame);
     t.sort_by_key(|r| r.frame);
@@ -411,6 +411,7 @@ mod tests {
             id,
             bbox: BBox::new(x, 0.0, 10.0, 10.0),
             consider: true,
+            mark: 1.0,
             class: 1,
             visibility: 1.0,
         }
@@ -461,5 +462,24 @@ mod tests {
         // Identities: the pairs 1-7 (2 frames), 1-8 (1) and 2-7 (1) allow 2 one-to-one matches.
         assert_eq!(c.idtp, 2);
         assert!((c.mota() - (1.0 - 3.0 / 5.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn ground_truth_counts_from_a_mark_of_one() {
+        // py-motmetrics loads gt with min_confidence=1: a row marked -1 or 0.5 is dropped (TrackEval
+        // would keep the -1), one marked 1 or 2 is kept.
+        let mut g: Vec<GtRecord> = [-1.0, 0.5, 1.0, 2.0]
+            .iter()
+            .enumerate()
+            .map(|(k, &m)| GtRecord {
+                mark: m,
+                consider: m != 0.5,
+                ..gt(1, k as i64 + 1, 20.0 * k as f64)
+            })
+            .collect();
+        let c = eval_sequence(&g, &[]);
+        assert_eq!((c.num_objects, c.num_misses), (2, 2));
+        g.truncate(2);
+        assert_eq!(eval_sequence(&g, &[]).num_objects, 0);
     }
 }

@@ -71,8 +71,11 @@ pub struct GtRecord {
     pub id: i64,
     /// The box.
     pub bbox: BBox,
-    /// False where the box is marked 0 ("ignore") in column 7.
+    /// False where the box is marked 0 ("ignore") in column 7 (TrackEval's rule: the value
+    /// truncated to an integer is 0).
     pub consider: bool,
+    /// Column 7 as written (py-motmetrics keeps a row when it is at least 1).
+    pub mark: f64,
     /// Object class (MOT17 column 8; MOT15 files have none and get [`PEDESTRIAN`]).
     pub class: i64,
     /// Visible fraction (MOT17 column 9; 1 for MOT15).
@@ -269,6 +272,7 @@ pub fn parse_gt(
                     id: whole(f[1], 1, names)?,
                     bbox: bbox_of(f)?,
                     consider: f[6].trunc() != 0.0,
+                    mark: f[6],
                     class: whole(f[7], 7, names)?,
                     visibility: f[8],
                 }
@@ -280,6 +284,7 @@ pub fn parse_gt(
                     id: whole(f[1], 1, names)?,
                     bbox: bbox_of(f)?,
                     consider: f[6].trunc() != 0.0,
+                    mark: f[6],
                     class: PEDESTRIAN,
                     visibility: 1.0,
                 }

@@ -287,6 +287,7 @@ mod tests {
                 id,
                 bbox: BBox::new(x + 2.0 * f as f64, 100.0, 40.0, 100.0),
                 consider: true,
+                mark: 1.0,
                 class: tnt_mot::records::PEDESTRIAN,
                 visibility: 1.0,
             })
@@ -367,6 +368,7 @@ mod tests {
                     100.0,
                 ),
                 consider: true,
+                mark: 1.0,
                 class: tnt_mot::records::PEDESTRIAN,
                 visibility: 1.0,
             })

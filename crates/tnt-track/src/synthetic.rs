@@ -93,6 +93,7 @@ pub fn generate(spec: &SceneSpec) -> Scene {
                 id: id as i64,
                 bbox: b,
                 consider: true,
+                mark: 1.0,
                 class: 1,
                 visibility: vis,
             });

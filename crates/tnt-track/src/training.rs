@@ -397,6 +397,7 @@ mod tests {
                     id,
                     bbox: BBox::new(x % 1800.0, 100.0 * id as f64, 40.0, 100.0),
                     consider: true,
+                    mark: 1.0,
                     class: 1,
                     visibility: 1.0,
                 });

@@ -252,6 +252,7 @@ mod tests {
             id,
             bbox: BBox::new(x, 0.0, 10.0, 20.0),
             consider: true,
+            mark: 1.0,
             class: PEDESTRIAN,
             visibility: 1.0,
         }
