@@ -236,42 +236,6 @@ fn a_gt_file_and_a_tracker_file_score_one_sequence() {
     );
 }
 
-/// Compares a `pedestrian_detailed.csv` with TrackEval's: the same header and rows, every
-/// integer and name equal, every float within 1e-9 (relative; the sums' last bits may differ).
-fn assert_detailed_matches(ours: &str, theirs: &str) {
-    let rows = |t: &str| -> Vec<Vec<String>> {
-        t.split("\r\n")
-            .filter(|l| !l.is_empty())
-            .map(|l| l.split(',').map(str::to_string).collect())
-            .collect()
-    };
-    let (a, b) = (rows(ours), rows(theirs));
-    assert_eq!(a[0], b[0], "header");
-    assert_eq!(a.len(), b.len(), "rows");
-    for (ra, rb) in a.iter().zip(&b).skip(1) {
-        assert_eq!(ra.len(), rb.len());
-        for ((h, x), y) in a[0].iter().zip(ra).zip(rb) {
-            let float = y.contains(['.', 'e', 'n']) && y != &rb[0];
-            if !float || x == y {
-                assert_eq!(x, y, "{} {h}", rb[0]);
-                continue;
-            }
-            // A float must look like one (Python's repr) and agree to 1e-9.
-            assert!(
-                x.contains(['.', 'e', 'n']),
-                "{} {h}: {x} against {y}",
-                rb[0]
-            );
-            let (u, v): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
-            assert!(
-                (u - v).abs() <= 1e-9 * v.abs().max(1.0),
-                "{} {h}: {x} against {y}",
-                rb[0]
-            );
-        }
-    }
-}
-
 #[test]
 fn trackeval_files_are_written_as_trackeval_writes_them() {
     // The fixtures are TrackEval 1.3.0's own files (scripts/reference/trackeval_files.py).
@@ -296,16 +260,14 @@ fn trackeval_files_are_written_as_trackeval_writes_them() {
             .assert()
             .success();
         let read = |p: std::path::PathBuf| std::fs::read_to_string(&p).unwrap();
-        // The summary holds 5 significant digits: byte for byte TrackEval's.
-        assert_eq!(
-            read(out.join(tracker).join("pedestrian_summary.txt")),
-            read(want.join(name).join("pedestrian_summary.txt")),
-            "{name}"
-        );
-        assert_detailed_matches(
-            &read(out.join(tracker).join("pedestrian_detailed.csv")),
-            &read(want.join(name).join("pedestrian_detailed.csv")),
-        );
+        // Both files are TrackEval's byte for byte, every float's last bit included.
+        for file in ["pedestrian_summary.txt", "pedestrian_detailed.csv"] {
+            assert_eq!(
+                read(out.join(tracker).join(file)),
+                read(want.join(name).join(file)),
+                "{name} {file}"
+            );
+        }
     }
     // Two trackers of one name would share a folder: refused, naming the name.
     let err = common::failure_stderr(

@@ -8,6 +8,7 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::metrics::assign::max_matched;
+use crate::metrics::numpy::pairwise_sum_numpy1;
 use crate::records::{BBox, GtRecord, TrackRecord};
 
 /// The counts of one sequence (or several combined), from which every metric follows.
@@ -49,7 +50,10 @@ pub struct MmCounts {
     pub idfn: i64,
     /// Identity false positives.
     pub idfp: i64,
-    /// Summed distance (1 - IoU) of the matches and switches.
+    /// Summed distance (1 - IoU) of the matches and switches, summed as pandas sums the events'
+    /// `D` column (numpy's pairwise order, misses and false positives as zeros); combined, the
+    /// sum of each part's MOTP times its detections, as `motp_m` does (numpy 1.x, which
+    /// py-motmetrics 1.4.0 needs, sums in runs of 8192).
     pub dist_sum: f64,
 }
 
@@ -122,7 +126,7 @@ impl MmCounts {
             r.idtp += c.idtp;
             r.idfn += c.idfn;
             r.idfp += c.idfp;
-            r.dist_sum += c.dist_sum;
+            r.dist_sum += c.motp() * c.num_detections() as f64;
         }
         r
     }
@@ -202,6 +206,8 @@ struct Accumulator {
     order: Vec<i64>,
     /// Frames in which each (object, hypothesis) pair can be matched (identity matching).
     pairs: HashMap<(i64, i64), u32>,
+    /// The `D` column of the events that count (MATCH, SWITCH, MISS and FP), NaN as 0, in order.
+    dists: Vec<f64>,
     counts: MmCounts,
 }
 
@@ -281,7 +287,10 @@ impl Accumulator {
                 })
                 .push(state);
         }
-        self.counts.num_false_positives += h_done.iter().filter(|d| !**d).count() as i64;
+        let fps = h_done.iter().filter(|d| !**d).count();
+        let misses = o_done.iter().filter(|d| !**d).count();
+        self.counts.num_false_positives += fps as i64;
+        self.dists.extend(std::iter::repeat_n(0.0, misses + fps));
         self.counts.num_objects += no as i64;
         self.counts.num_predictions += nh as i64;
         self.counts.num_frames += 1;
@@ -294,12 +303,13 @@ impl Accumulator {
         } else {
             self.counts.num_matches += 1;
         }
-        self.counts.dist_sum += d;
+        self.dists.push(d);
     }
 
     /// The per-object metrics and the identity matching, once every frame is in.
     fn finish(mut self) -> MmCounts {
         let c = &mut self.counts;
+        c.dist_sum = pairwise_sum_numpy1(&self.dists);
         c.num_unique_objects = self.order.len() as i64;
         for o in &self.order {
             let s = &self.states[o];

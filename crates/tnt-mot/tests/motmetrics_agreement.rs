@@ -1,5 +1,5 @@
-//! Agreement with py-motmetrics 1.4.0's `eval_motchallenge`: every count equal and every ratio
-//! within 1e-9, for the five tracker fixtures on the 7 MOT17 train sequences and PETS09-S2L1 (all
+//! Agreement with py-motmetrics 1.4.0's `eval_motchallenge` (on numpy 1.26): every count and every
+//! ratio equal to the last bit, MOTP's summation order included, for the five tracker fixtures on the 7 MOT17 train sequences and PETS09-S2L1 (all
 //! frames), per sequence and overall. The expectations come from
 //! `scripts/reference/motmetrics_expectations.py` and are checked in.
 
@@ -65,7 +65,7 @@ fn compare(what: &str, ours: &MmCounts, want: &Json, failures: &mut Vec<String>)
         let ok = if count {
             v == w
         } else {
-            (v - w).abs() <= 1e-9 || (v.is_nan() && w.is_nan())
+            v == w || (v.is_nan() && w.is_nan())
         };
         if !ok {
             failures.push(format!("{what}: {name} = {v}, py-motmetrics {w}"));

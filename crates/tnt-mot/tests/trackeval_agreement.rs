@@ -1,4 +1,5 @@
-//! Exact agreement with TrackEval 1.3.0: every count equal and every ratio within 1e-9, for five
+//! Exact agreement with TrackEval 1.3.0 (on numpy 2): every count and every ratio equal to the last
+//! bit (the checked-in floats are Python's repr, parsed exactly), for five
 //! trackers (gt fed back, a noisy gt, IoU, SORT, ByteTrack) on the 7 MOT17 train sequences and
 //! PETS09-S2L1, over all frames and each half. The expectations were produced by
 //! `scripts/reference/make_expectations.py` and are checked in, so this test needs no Python.
@@ -11,8 +12,6 @@ use serde_json::Value as Json;
 use tnt_mot::eval::eval_records;
 use tnt_mot::records::parse_tracks;
 use tnt_mot::{Benchmark, EvalOptions, FrameSel, Metrics, Numbering, Value};
-
-const TOL: f64 = 1e-9;
 
 fn compare(
     what: &str,
@@ -43,12 +42,7 @@ fn compare(
             };
             for (a, e) in list.iter().enumerate() {
                 let e = e.as_f64().unwrap_or(f64::NAN);
-                let exact = key.starts_with("HOTA_");
-                let ok = if exact {
-                    arr[a] == e
-                } else {
-                    (arr[a] - e).abs() <= TOL
-                };
+                let ok = arr[a] == e;
                 if !ok {
                     failures.push(format!("{what}: {key}[{a}] = {} but TrackEval {e}", arr[a]));
                 }
@@ -62,7 +56,7 @@ fn compare(
         let e = expected.as_f64().unwrap_or(f64::NAN);
         let ok = match v {
             Value::Int(i) => *i as f64 == e,
-            Value::Float(f) => (f - e).abs() <= TOL,
+            Value::Float(f) => *f == e,
         };
         if !ok {
             failures.push(format!("{what}: {key} = {} but TrackEval {e}", v.as_f64()));

@@ -119,6 +119,8 @@ impl Clear {
             }
             prev_step.fill(NONE);
             let mut n = 0i64;
+            // TrackEval adds each frame's `sum(...)` of the matched IoUs to MOTP_sum.
+            let mut frame_sum = 0.0;
             for (&r, &c) in rows.iter().zip(&cols) {
                 if score[r * m + c] <= EPS {
                     continue;
@@ -131,8 +133,9 @@ impl Clear {
                 prev_tracker[gi] = tj;
                 prev_step[gi] = tj;
                 n += 1;
-                res.motp_sum += sim[r * m + c];
+                frame_sum += sim[r * m + c];
             }
+            res.motp_sum += frame_sum;
             for i in 0..ng {
                 if !was_tracked[i] && prev_step[i] != NONE {
                     gt_frag[i] += 1;

@@ -1,7 +1,7 @@
 //! HOTA (Luiten et al. 2020) as TrackEval's `metrics/hota.py` computes it, over alpha = 0.05..0.95.
 
 use super::assign::Assigner;
-use super::numpy::pairwise_sum;
+use super::numpy::{pairwise_sum, sparse_pairwise_sum};
 use super::pairs::PairIndex;
 use super::preprocess::SeqData;
 use super::similarity::EPS;
@@ -211,22 +211,29 @@ impl Hota {
                 }
             }
         }
+        // TrackEval sums `matches_count * ass_a` over the dense gt-ids x tracker-ids array with
+        // `np.sum`; the same pairwise order over the sparse pairs gives the same bits.
+        let dense = ng * nt;
+        let (mut ea, mut ere, mut epr) = (Vec::new(), Vec::new(), Vec::new());
         for a in 0..NUM_ALPHAS {
-            let (mut sa, mut sre, mut spr) = (0.0, 0.0, 0.0);
+            ea.clear();
+            ere.clear();
+            epr.clear();
             for (p, mc) in matches.iter().enumerate() {
                 let c = mc[a] as f64;
                 if c == 0.0 {
                     continue;
                 }
                 let (i, j) = pairs.ids(p);
-                sa += c * (c / (gt_count[i] + trk_count[j] - c).max(1.0));
-                sre += c * (c / gt_count[i].max(1.0));
-                spr += c * (c / trk_count[j].max(1.0));
+                let at = i * nt + j;
+                ea.push((at, c * (c / (gt_count[i] + trk_count[j] - c).max(1.0))));
+                ere.push((at, c * (c / gt_count[i].max(1.0))));
+                epr.push((at, c * (c / trk_count[j].max(1.0))));
             }
             let tp = res.tp[a].max(1.0);
-            res.ass_a[a] = sa / tp;
-            res.ass_re[a] = sre / tp;
-            res.ass_pr[a] = spr / tp;
+            res.ass_a[a] = sparse_pairwise_sum(dense, &ea) / tp;
+            res.ass_re[a] = sparse_pairwise_sum(dense, &ere) / tp;
+            res.ass_pr[a] = sparse_pairwise_sum(dense, &epr) / tp;
             res.loc_a[a] = res.loc_a[a].max(1e-10) / res.tp[a].max(1e-10);
         }
         res.finish()
