@@ -2,7 +2,7 @@
 """Write TrackEval's own result files for a tracker fixture, for `tnt eval --trackeval-out`.
 
 Usage (from the repository root, with TrackEval in a throw-away venv):
-    python3 -m venv /tmp/te && /tmp/te/bin/pip install trackeval==1.3.0 numpy scipy
+    python3 -m venv /tmp/te && /tmp/te/bin/pip install trackeval==1.3.0 "numpy>=2" scipy
     /tmp/te/bin/python scripts/reference/trackeval_files.py [--benchmark MOT17] [--split all]
         [--tracker sort] [--out crates/tnt-mot/tests/data/trackeval_files/MOT17-all-sort]
 
