@@ -492,4 +492,15 @@ mod tests {
         g.truncate(2);
         assert_eq!(eval_sequence(&g, &[]).num_objects, 0);
     }
+
+    #[test]
+    fn overall_motp_is_nan_when_a_sequence_has_no_detections() {
+        // `motp_m` adds each part's MOTP times its detections, and 0 / 0 is NaN for the empty part.
+        let seen = eval_sequence(&[gt(1, 1, 0.0)], &[trk(1, 5, 1.0)]);
+        let empty = eval_sequence(&[gt(1, 1, 0.0)], &[]);
+        assert!((seen.motp() - (1.0 - 9.0 / 11.0)).abs() < 1e-12);
+        assert!(empty.motp().is_nan());
+        assert!(MmCounts::combine([&seen, &empty]).motp().is_nan());
+        assert_eq!(MmCounts::combine([&seen, &seen]).motp(), seen.motp());
+    }
 }
