@@ -271,12 +271,16 @@ impl Accumulator {
                 self.res_m.insert(h, o);
             }
         }
-        // 3. and 4. Misses and false positives; every object's state in this frame.
+        // 3. and 4. Misses and false positives (their events' distances are NaN, summed as 0);
+        // every object's state in this frame.
+        let mut unmatched = h_done.iter().filter(|d| !**d).count();
+        self.counts.num_false_positives += unmatched as i64;
         for (i, &o) in oids.iter().enumerate() {
             let state = if o_done[i] {
                 State::Matched
             } else {
                 self.counts.num_misses += 1;
+                unmatched += 1;
                 State::Missed
             };
             self.states
@@ -287,10 +291,7 @@ impl Accumulator {
                 })
                 .push(state);
         }
-        let fps = h_done.iter().filter(|d| !**d).count();
-        let misses = o_done.iter().filter(|d| !**d).count();
-        self.counts.num_false_positives += fps as i64;
-        self.dists.extend(std::iter::repeat_n(0.0, misses + fps));
+        self.dists.extend(std::iter::repeat_n(0.0, unmatched));
         self.counts.num_objects += no as i64;
         self.counts.num_predictions += nh as i64;
         self.counts.num_frames += 1;

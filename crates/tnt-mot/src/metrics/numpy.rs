@@ -52,8 +52,9 @@ fn pairwise(a: &[f64]) -> f64 {
 }
 
 /// `np.sum` of a dense row-major array of length `n` that is zero except at `entries` (index,
-/// value; indices ascending and below `n`), as numpy 2 sums it: the same bits as [`pairwise_sum`] of the dense array,
-/// in time proportional to the entries (the zeros only shape numpy's blocks).
+/// value; indices ascending and below `n`), as numpy 2 sums it: the same bits as
+/// [`pairwise_sum`] of the dense array, in time proportional to the entries (the zeros only shape
+/// numpy's blocks).
 pub fn sparse_pairwise_sum(n: usize, entries: &[(usize, f64)]) -> f64 {
     0.0 + sparse_pairwise(0, n, entries)
 }
