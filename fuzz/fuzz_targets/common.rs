@@ -36,7 +36,6 @@ pub fn tracks_as_gt(trk: &[TrackRecord]) -> Vec<GtRecord> {
             frame: t.frame,
             id: t.id,
             bbox: t.bbox,
-            consider: true,
             mark: 1.0,
             class: tnt_mot::records::PEDESTRIAN,
             visibility: 1.0,

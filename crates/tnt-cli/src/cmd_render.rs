@@ -255,7 +255,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         p.sort_by_key(|e| e.0);
     }
     let mut gt_by_frame: Vec<Vec<BBox>> = vec![Vec::new(); len as usize + 1];
-    for g in gt.iter().filter(|g| g.consider) {
+    for g in gt.iter().filter(|g| g.consider()) {
         gt_by_frame[g.frame as usize].push(g.bbox);
     }
     let scale = ((h as i64) / 300).max(2);

@@ -68,25 +68,6 @@ fn detailed_scalars(m: &Metrics) -> Vec<&'static str> {
 /// HOTA's float fields, written before its arrays in the detailed file.
 const HOTA_SCALARS: [&str; 3] = ["HOTA(0)", "LocA(0)", "HOTALocA(0)"];
 
-/// HOTA's per-alpha arrays, in TrackEval's order (float arrays, then the integer ones).
-fn hota_arrays(m: &Metrics) -> [(&'static str, &[f64]); 12] {
-    let h = &m.hota;
-    [
-        ("HOTA", &h.hota),
-        ("DetA", &h.det_a),
-        ("AssA", &h.ass_a),
-        ("DetRe", &h.det_re),
-        ("DetPr", &h.det_pr),
-        ("AssRe", &h.ass_re),
-        ("AssPr", &h.ass_pr),
-        ("LocA", &h.loc_a),
-        ("OWTA", &h.owta),
-        ("HOTA_TP", &h.tp),
-        ("HOTA_FN", &h.fn_),
-        ("HOTA_FP", &h.fp),
-    ]
-}
-
 /// `np.mean` of a per-alpha array (numpy's pairwise sum, then the division).
 fn np_mean(a: &[f64]) -> f64 {
     pairwise_sum(a) / a.len() as f64
@@ -152,12 +133,12 @@ fn detailed_cell(m: &Metrics, name: &str) -> String {
 /// lines end in CRLF, as Python's `csv.writer` ends them.
 pub fn summary_txt(r: &TrackerResult) -> String {
     let m = &r.combined;
-    let arrays = hota_arrays(m);
+    let arrays = m.hota.arrays();
     let values: Vec<String> = SUMMARY_FIELDS
         .iter()
         .map(|&f| {
             if let Some((_, a)) = arrays.iter().find(|(n, _)| *n == f) {
-                return g5(100.0 * np_mean(a));
+                return g5(100.0 * np_mean(*a));
             }
             match m.get(f) {
                 Some(Value::Int(i)) => i.to_string(),
@@ -174,7 +155,7 @@ pub fn summary_txt(r: &TrackerResult) -> String {
 pub fn detailed_csv(r: &TrackerResult) -> String {
     let mut header = vec!["seq".to_string()];
     header.extend(HOTA_SCALARS.iter().map(|s| s.to_string()));
-    for (name, a) in hota_arrays(&r.combined) {
+    for (name, a) in r.combined.hota.arrays() {
         header.extend((1..=a.len()).map(|k| format!("{name}___{}", 5 * k)));
         header.push(format!("{name}___AUC"));
     }
@@ -196,7 +177,7 @@ pub fn detailed_csv(r: &TrackerResult) -> String {
         for f in HOTA_SCALARS {
             let _ = write!(out, ",{}", detailed_cell(m, f));
         }
-        for (_, a) in hota_arrays(m) {
+        for (_, a) in m.hota.arrays() {
             for v in a {
                 let _ = write!(out, ",{}", py_repr(*v));
             }

@@ -421,7 +421,6 @@ mod tests {
             frame,
             id,
             bbox: BBox::new(x, 0.0, 10.0, 10.0),
-            consider: true,
             mark: 1.0,
             class: 1,
             visibility: 1.0,
@@ -484,7 +483,6 @@ mod tests {
             .enumerate()
             .map(|(k, &m)| GtRecord {
                 mark: m,
-                consider: m != 0.5,
                 ..gt(1, k as i64 + 1, 20.0 * k as f64)
             })
             .collect();

@@ -71,10 +71,8 @@ pub struct GtRecord {
     pub id: i64,
     /// The box.
     pub bbox: BBox,
-    /// False where the box is marked 0 ("ignore") in column 7 (TrackEval's rule: the value
-    /// truncated to an integer is 0).
-    pub consider: bool,
-    /// Column 7 as written (py-motmetrics keeps a row when it is at least 1).
+    /// Column 7 as written: the consider flag (see [`GtRecord::consider`]; py-motmetrics keeps a
+    /// row when it is at least 1).
     pub mark: f64,
     /// Object class (MOT17 column 8; MOT15 files have none and get [`PEDESTRIAN`]).
     pub class: i64,
@@ -83,10 +81,16 @@ pub struct GtRecord {
 }
 
 impl GtRecord {
+    /// False where the box is marked 0 ("ignore") in column 7: TrackEval's rule, the mark
+    /// truncated to an integer is 0.
+    pub fn consider(&self) -> bool {
+        self.mark.trunc() != 0.0
+    }
+
     /// Whether this box is a target that training and link scoring use: a pedestrian marked
     /// consider=1.
     pub fn is_target(&self) -> bool {
-        self.consider && self.class == PEDESTRIAN
+        self.consider() && self.class == PEDESTRIAN
     }
 }
 
@@ -271,7 +275,6 @@ pub fn parse_gt(
                     frame,
                     id: whole(f[1], 1, names)?,
                     bbox: bbox_of(f)?,
-                    consider: f[6].trunc() != 0.0,
                     mark: f[6],
                     class: whole(f[7], 7, names)?,
                     visibility: f[8],
@@ -283,7 +286,6 @@ pub fn parse_gt(
                     frame,
                     id: whole(f[1], 1, names)?,
                     bbox: bbox_of(f)?,
-                    consider: f[6].trunc() != 0.0,
                     mark: f[6],
                     class: PEDESTRIAN,
                     visibility: 1.0,
@@ -491,12 +493,12 @@ mod tests {
         let b = b"1,3,1,2,3,4,0,7,0.5\n";
         assert_eq!(detect_gt_layout(b), GtLayout::Mot17);
         let g = parse_gt(b, &p(), GtLayout::Mot17, Some(1)).unwrap();
-        assert!(!g[0].consider);
+        assert!(!g[0].consider());
         assert_eq!(g[0].class, 7);
         let b = b"1,9,499,158,31.03,75.17,1,-4.1554,-7.3591,0\n";
         assert_eq!(detect_gt_layout(b), GtLayout::Mot15);
         let g = parse_gt(b, &p(), GtLayout::Mot15, Some(1)).unwrap();
-        assert!(g[0].consider);
+        assert!(g[0].consider());
         assert_eq!(g[0].class, PEDESTRIAN);
     }
 

@@ -20,20 +20,7 @@ fn compare(
     failures: &mut Vec<String>,
 ) {
     let summary = ours.summary();
-    let arrays = [
-        ("HOTA", &ours.hota.hota),
-        ("DetA", &ours.hota.det_a),
-        ("AssA", &ours.hota.ass_a),
-        ("DetRe", &ours.hota.det_re),
-        ("DetPr", &ours.hota.det_pr),
-        ("AssRe", &ours.hota.ass_re),
-        ("AssPr", &ours.hota.ass_pr),
-        ("LocA", &ours.hota.loc_a),
-        ("OWTA", &ours.hota.owta),
-        ("HOTA_TP", &ours.hota.tp),
-        ("HOTA_FN", &ours.hota.fn_),
-        ("HOTA_FP", &ours.hota.fp),
-    ];
+    let arrays = ours.hota.arrays();
     for (key, expected) in want {
         if let Json::Array(list) = expected {
             let Some((_, arr)) = arrays.iter().find(|(n, _)| n == key) else {

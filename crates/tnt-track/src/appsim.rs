@@ -288,7 +288,6 @@ mod tests {
                     frame: f,
                     id,
                     bbox: BBox::new(100.0 * id as f64, 50.0, 40.0, 100.0),
-                    consider: true,
                     mark: 1.0,
                     class: 1,
                     visibility: 1.0,

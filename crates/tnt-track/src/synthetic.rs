@@ -92,7 +92,6 @@ pub fn generate(spec: &SceneSpec) -> Scene {
                 frame: f,
                 id: id as i64,
                 bbox: b,
-                consider: true,
                 mark: 1.0,
                 class: 1,
                 visibility: vis,
@@ -159,7 +158,7 @@ impl Scene {
                 r.bbox.y,
                 r.bbox.w,
                 r.bbox.h,
-                r.consider as u8,
+                r.consider() as u8,
                 r.class,
                 r.visibility
             );

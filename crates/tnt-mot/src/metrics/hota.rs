@@ -80,6 +80,25 @@ impl Hota {
         self
     }
 
+    /// The per-alpha arrays by TrackEval name, in its order: the float arrays, then the integer
+    /// counts (`HOTA_TP`, `HOTA_FN`, `HOTA_FP`).
+    pub fn arrays(&self) -> [(&'static str, &Arr); 12] {
+        [
+            ("HOTA", &self.hota),
+            ("DetA", &self.det_a),
+            ("AssA", &self.ass_a),
+            ("DetRe", &self.det_re),
+            ("DetPr", &self.det_pr),
+            ("AssRe", &self.ass_re),
+            ("AssPr", &self.ass_pr),
+            ("LocA", &self.loc_a),
+            ("OWTA", &self.owta),
+            ("HOTA_TP", &self.tp),
+            ("HOTA_FN", &self.fn_),
+            ("HOTA_FP", &self.fp),
+        ]
+    }
+
     /// `HOTA(0)`: HOTA at the first threshold.
     pub fn hota0(&self) -> f64 {
         self.hota[0]

@@ -132,23 +132,9 @@ impl Metrics {
 
     /// The per-alpha arrays in TrackEval's detailed naming (`HOTA___5` .. `HOTA___95`).
     pub fn per_alpha(&self) -> Vec<(String, Value)> {
-        let h = &self.hota;
-        let arrays: [(&str, &[f64; NUM_ALPHAS], bool); 12] = [
-            ("HOTA", &h.hota, false),
-            ("DetA", &h.det_a, false),
-            ("AssA", &h.ass_a, false),
-            ("DetRe", &h.det_re, false),
-            ("DetPr", &h.det_pr, false),
-            ("AssRe", &h.ass_re, false),
-            ("AssPr", &h.ass_pr, false),
-            ("LocA", &h.loc_a, false),
-            ("OWTA", &h.owta, false),
-            ("HOTA_TP", &h.tp, true),
-            ("HOTA_FN", &h.fn_, true),
-            ("HOTA_FP", &h.fp, true),
-        ];
         let mut out = Vec::with_capacity(12 * NUM_ALPHAS);
-        for (name, arr, int) in arrays {
+        for (name, arr) in self.hota.arrays() {
+            let int = name.starts_with("HOTA_");
             for (a, v) in arr.iter().enumerate() {
                 let label = format!("{name}___{}", 5 * (a + 1));
                 out.push((

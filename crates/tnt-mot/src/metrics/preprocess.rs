@@ -203,7 +203,7 @@ pub fn preprocess(
         keep_gt.clear();
         keep_gt.extend(
             g.iter()
-                .map(|r| r.consider && (!classes_apply || r.class == PEDESTRIAN)),
+                .map(|r| r.consider() && (!classes_apply || r.class == PEDESTRIAN)),
         );
         let kept_trk = remove.iter().filter(|&&r| !r).count();
         let mut row = 0;
@@ -251,7 +251,6 @@ mod tests {
             frame,
             id,
             bbox: BBox::new(x, 0.0, 10.0, 20.0),
-            consider: true,
             mark: 1.0,
             class: PEDESTRIAN,
             visibility: 1.0,
