@@ -518,6 +518,21 @@ fn a_bare_detection_file_is_tracked_as_one_sequence() {
         err.contains("--seqs and --det have nothing to choose"),
         "{err}"
     );
+    // A typo in the frame column would make a sequence of a billion frames: refused by line.
+    let typo = dir.path().join("typo.txt");
+    std::fs::write(
+        &typo,
+        format!("{det}1000000000,-1,5,5,20,40,0.9,-1,-1,-1\n"),
+    )
+    .unwrap();
+    let err = failure_stderr(&mut track(&typo, &c));
+    let line = det.lines().count() + 1;
+    assert!(
+        err.contains(&format!(
+            "typo.txt:{line}: frame 1000000000 is beyond 20000000"
+        )),
+        "{err}"
+    );
     let empty = dir.path().join("empty.txt");
     std::fs::write(&empty, "").unwrap();
     let err = failure_stderr(&mut track(&empty, &c));

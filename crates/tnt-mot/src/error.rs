@@ -64,6 +64,17 @@ pub enum LineError {
         /// Sequence length.
         seq_length: u32,
     },
+    /// A frame number beyond [`crate::MAX_FRAMES`] where no `seqLength` bounds the sequence.
+    #[error(
+        "frame {frame} is beyond {max}, the most frames one sequence may have (without a \
+         seqinfo.ini, a file's last frame is its sequence's length: check the frame column)"
+    )]
+    FrameTooLarge {
+        /// Frame found.
+        frame: i64,
+        /// The limit, [`crate::MAX_FRAMES`].
+        max: u32,
+    },
     /// One id appears twice in one frame.
     #[error("id {id} appears twice in frame {frame} (first on line {first_line})")]
     DuplicateId {

@@ -20,3 +20,7 @@ pub use eval::{evaluate, EvalOptions, GtSeq, Numbering, SeqResult, TrackerResult
 pub use metrics::{Benchmark, Metrics, Value};
 pub use records::{BBox, Detection, GtLayout, GtRecord, TrackRecord};
 pub use seqinfo::SeqInfo;
+
+/// The most frames one sequence may have (`seqLength`, or a bare detection file's last frame):
+/// the tracker keeps about 100 bytes per frame, so this bounds that part of its memory near 2 GB.
+pub const MAX_FRAMES: u32 = 20_000_000;

@@ -162,11 +162,17 @@ fn line_err(path: &Path) -> impl Fn((usize, LineError)) -> MotError + '_ {
 
 fn frame_of(v: f64, seq_length: Option<u32>, names: ColumnNames) -> Result<u32, LineError> {
     let f = whole(v, 0, names)?;
-    let max = seq_length.map(i64::from).unwrap_or(u32::MAX as i64);
+    if seq_length.is_none() && f > i64::from(crate::MAX_FRAMES) {
+        return Err(LineError::FrameTooLarge {
+            frame: f,
+            max: crate::MAX_FRAMES,
+        });
+    }
+    let max = seq_length.map_or(i64::from(crate::MAX_FRAMES), i64::from);
     if f < 1 || f > max {
         return Err(LineError::FrameOutOfRange {
             frame: f,
-            seq_length: seq_length.unwrap_or(u32::MAX),
+            seq_length: seq_length.unwrap_or(crate::MAX_FRAMES),
         });
     }
     Ok(f as u32)

@@ -92,6 +92,14 @@ impl SeqInfo {
                 "name" => info.name = value.to_string(),
                 "seqlength" => {
                     info.seq_length = positive_int("seqLength")?;
+                    if info.seq_length > crate::MAX_FRAMES {
+                        return Err(err(format!(
+                            "line {}: seqLength={value} is more than {}, the most frames one \
+                             sequence may have",
+                            i + 1,
+                            crate::MAX_FRAMES
+                        )));
+                    }
                     have_len = true;
                 }
                 "framerate" => {
@@ -161,6 +169,12 @@ mod tests {
         assert!(e.to_string().contains("not a number"), "{e}");
         let e = SeqInfo::parse(b"seqLength=0\n", Path::new("p"), "a").unwrap_err();
         assert!(e.to_string().contains(">= 1"), "{e}");
+        let e = SeqInfo::parse(b"name=a\nseqLength=20000001\n", Path::new("p"), "a").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("line 2: seqLength=20000001 is more than"),
+            "{e}"
+        );
         let i = SeqInfo::parse(b"seqLength=5\n", Path::new("p"), "a").unwrap();
         assert!(i.image_size().unwrap_err().to_string().contains("imWidth"));
     }

@@ -79,6 +79,29 @@ fn frame_outside_sequence() {
         );
         assert!(kind.to_string().contains("outside 1..=10"));
     }
+    // Without a seqLength, a frame beyond MAX_FRAMES is refused by line, not allocated for.
+    let text = format!(
+        "1,1,0,0,1,1\n{},1,0,0,1,1\n",
+        u64::from(tnt_mot::MAX_FRAMES) + 1
+    );
+    let (_, line, kind) = line_err(parse_tracks(text.as_bytes(), Path::new(P), None));
+    assert_eq!(line, 2);
+    assert!(
+        matches!(
+            kind,
+            LineError::FrameTooLarge {
+                max: tnt_mot::MAX_FRAMES,
+                ..
+            }
+        ),
+        "{kind:?}"
+    );
+    assert!(
+        kind.to_string().contains("check the frame column"),
+        "{kind}"
+    );
+    let at_most = format!("{},1,0,0,1,1\n", tnt_mot::MAX_FRAMES);
+    assert!(parse_tracks(at_most.as_bytes(), Path::new(P), None).is_ok());
     let (_, _, kind) = line_err(parse_tracks(b"1.5,1,0,0,1,1\n", Path::new(P), Some(10)));
     assert!(
         matches!(kind, LineError::NotInteger { column: 1, .. }),
