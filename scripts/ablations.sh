@@ -17,9 +17,10 @@ tnt=${TNT:-${CARGO_TARGET_DIR:-target}/release/tnt}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-# name|settings (space-separated key=value for --set)
+# name|settings (space-separated key=value for --set, or --flag=value passed as it is)
 rows=(
   "linear cost (default)|"
+  "mot17 preset|--preset=mot17"
   "linear, no reuniting|reunite_gap=0"
   "linear, no end extension|extend=0"
   "linear, no border completion|border_window=0"
@@ -45,7 +46,9 @@ printf '%-36s %7s %7s %7s %6s\n' variant HOTA IDF1 MOTA IDSW
 for r in "${rows[@]}"; do
   name=${r%%|*}
   args=()
-  for s in ${r#*|}; do args+=(--set "$s"); done
+  for s in ${r#*|}; do
+    if [[ $s == --* ]]; then args+=("$s"); else args+=(--set "$s"); fi
+  done
   rm -rf "$work/out"
   if ! "$tnt" track "$root" --out "$work/out" --frames "$split" "${args[@]}" >/dev/null 2>"$work/log"; then
     echo "ablations.sh: tracking failed for \"$name\":" >&2

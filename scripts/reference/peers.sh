@@ -60,7 +60,8 @@ PY
 fi
 
 "$tnt" track "$root" --out "$out/tnt" --frames "$split" >/dev/null 2>&1
-args=(--tracker "$out/tnt")
+"$tnt" track "$root" --out "$out/tnt-mot17-preset" --frames "$split" --preset mot17 >/dev/null 2>&1
+args=(--tracker "$out/tnt" --tracker "$out/tnt-mot17-preset")
 for n in "${names[@]}"; do args+=(--tracker "$out/$n"); done
 "$tnt" eval --gt "$root" "${args[@]}" --frames "$split" --format csv --out "$out/eval.csv" >/dev/null
 printf 'MOT17 %s, public FRCNN detections, no images\n' "$split"

@@ -383,14 +383,17 @@ pub struct BenchTrackArgs {
     /// Edge model file, as for `tnt track`: a TrackletNet `.safetensors` or a linear `.toml`.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Settings and built-in edge model, as for `tnt track`.
+    #[arg(long, value_enum, default_value = "default")]
+    pub preset: crate::settings::Preset,
 }
 
 fn bench_track(a: BenchTrackArgs) -> Result<()> {
     use rayon::prelude::*;
-    let mut cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
+    let mut cfg = crate::settings::load_preset(a.preset, a.config.as_deref(), &a.set)?;
     crate::cmd_track::cost_for_model(&mut cfg, a.model.as_deref(), &a.set);
     let seqs = tnt_mot::discover(&a.input, None)?;
-    let scorer = crate::cmd_track::scorer(&cfg, a.model.as_deref())?;
+    let scorer = crate::cmd_track::scorer(&cfg, a.model.as_deref(), a.preset)?;
     let det = std::path::Path::new("det/det.txt");
     let mut stage = [0.0f64; 4];
     let mut frames = 0u64;

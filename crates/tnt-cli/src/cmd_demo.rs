@@ -67,7 +67,7 @@ pub fn run(a: DemoArgs) -> Result<()> {
         let mut sets = a.set.clone();
         sets.extend(extra);
         let cfg = settings::load(None, &sets)?;
-        let scorer = cmd_track::scorer(&cfg, None)?;
+        let scorer = cmd_track::scorer(&cfg, None, settings::Preset::Default)?;
         let tnt_track::TrackOutput {
             records: recs,
             stats,

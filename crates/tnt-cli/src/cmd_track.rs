@@ -62,6 +62,11 @@ pub struct TrackArgs {
     /// edge model `.toml` from `tnt train --arch linear` (implies `cost = "linear"`).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Settings and built-in edge model for a kind of data, applied before --config and --set:
+    /// `default`, or `mot17` (tuned on the MOT17 first halves alone: `iou_thresh = 0.6` and a
+    /// linear model whose errors grow with each sequence's jitter; worse on PETS09-S2L1).
+    #[arg(long, value_enum, default_value = "default")]
+    pub preset: settings::Preset,
     /// TOML settings file (a [tracker] table).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -130,11 +135,15 @@ pub fn cost_for_model(cfg: &mut TrackerConfig, model: Option<&Path>, set: &[Stri
 }
 
 /// Builds the edge scorer the settings ask for.
-pub fn scorer(cfg: &TrackerConfig, model: Option<&Path>) -> Result<Box<dyn EdgeScorer>> {
+pub fn scorer(
+    cfg: &TrackerConfig,
+    model: Option<&Path>,
+    preset: settings::Preset,
+) -> Result<Box<dyn EdgeScorer>> {
     match cfg.cost {
         CostKind::Motion => Ok(Box::new(MotionCost { cfg: cfg.clone() })),
         CostKind::Linear => {
-            let model = crate::nn::linear_model(model)?;
+            let model = crate::nn::linear_model(model, preset)?;
             Ok(Box::new(tnt_track::linear::LinearCost {
                 model,
                 cfg: cfg.clone(),
@@ -334,7 +343,7 @@ fn remove_stale_video_folders(tmp: &Path) {
 /// Runs `tnt track`.
 pub fn run(a: TrackArgs) -> Result<()> {
     if a.print_config {
-        print!("{}", settings::defaults_toml());
+        print!("{}", settings::defaults_toml(a.preset));
         return Ok(());
     }
     let input = a
@@ -342,7 +351,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
         .as_deref()
         .context("an input is required (a benchmark root, a sequence or a detection file)")?;
     let out = a.out.as_deref().context("--out is required")?;
-    let mut cfg = settings::load(a.config.as_deref(), &a.set)?;
+    let mut cfg = settings::load_preset(a.preset, a.config.as_deref(), &a.set)?;
     if let Some(m) = a.motion {
         cfg.motion = m;
     }
@@ -355,7 +364,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
             (s.info.im_width, s.info.im_height) = (Some(w), Some(h));
         }
     }
-    let scorer = scorer(&cfg, a.model.as_deref())?;
+    let scorer = scorer(&cfg, a.model.as_deref(), a.preset)?;
     let appearance = a.app.setup(&seqs)?;
     let app_model = match &appearance {
         Some(_) => Some(a.app.edge_model()?),

@@ -8,7 +8,9 @@ use clap::Args;
 use tnt_mot::FrameSel;
 use tnt_nn::{roc_auc, TrackletNetConfig, TrainConfig, Trainer};
 use tnt_track::edges::{edge_round, EdgeAugment, EdgePool, EdgeRound};
-use tnt_track::linear::{edge_features, LinearModel, FEATURE_NAMES};
+use tnt_track::linear::{
+    edge_features, jitter_scale, scaled_edge_features, LinearModel, FEATURE_NAMES,
+};
 use tnt_track::rng::Rng;
 use tnt_track::training::{train_seq, PairSampler, SamplerConfig, TrainSeq};
 use tnt_track::window::AppearanceRows;
@@ -86,6 +88,10 @@ pub struct TrainArgs {
     /// files store it and the tracker adds it to the network's logit.
     #[arg(long, default_value_t = 1.0)]
     pub link_prior: f64,
+    /// `--arch linear`: multiply the extrapolation-error features by (the sequence's jitter /
+    /// 1.5%) to this power, stored in the model (0: off; the `mot17` preset's model uses 0.5).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub jitter_power: f64,
     /// TOML tracker settings for the tracklets whose edges train `linear`, `appearance` and --edges.
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -360,9 +366,16 @@ fn run_linear(a: &TrainArgs, cfg: &tnt_track::TrackerConfig, data: &[SeqData]) -
         data,
         cfg,
         "linear edge model",
-        |r, i, j| edge_features(&r.tracklets[i], &r.tracklets[j], cfg, r.image.1),
+        |r, i, j| {
+            let scale = jitter_scale(r.jitter, a.jitter_power);
+            scaled_edge_features(&r.tracklets[i], &r.tracklets[j], cfg, r.image.1, scale)
+        },
         None,
     )?;
+    let model = LinearModel {
+        jitter_power: a.jitter_power,
+        ..model
+    };
     for (k, name) in FEATURE_NAMES.iter().enumerate() {
         tracing::info!("{name}: weight {:.4}", model.weights[k]);
     }
@@ -388,7 +401,7 @@ fn run_appearance(
         d.emb = app.sequence(&d.seq, &d.seq.dir.join(&a.det), &d.dets)?;
     }
     data.retain(|d| d.emb.is_some());
-    let base = crate::nn::linear_model(a.base_model.as_deref())?;
+    let base = crate::nn::linear_model(a.base_model.as_deref(), crate::settings::Preset::Default)?;
     let model = fit_edge_model(
         a,
         &data,
@@ -609,6 +622,7 @@ fn check_args(a: &TrainArgs) -> Result<()> {
     real("lr", a.lr, a.lr > 0.0, "a learning rate > 0")?;
     real("l2", a.l2, a.l2 >= 0.0, "a penalty >= 0")?;
     real("link-prior", a.link_prior, true, "a finite number")?;
+    real("jitter-power", a.jitter_power, true, "a finite number")?;
     for (name, v) in [("edges", a.edges), ("hard-negatives", a.hard_negatives)] {
         real(name, v, (0.0..=1.0).contains(&v), "a fraction in 0..=1")?;
     }

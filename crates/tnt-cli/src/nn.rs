@@ -17,6 +17,11 @@ pub const DEFAULT_MODEL: &[u8] = include_bytes!("../../../models/trackletnet-fas
 /// `tnt train ../shared/data/MOT17/train --arch linear --edge-rounds 1 --seed 0 --set ego_motion=false --out models/edge-linear.toml`.
 pub const DEFAULT_LINEAR: &str = include_str!("../../../models/edge-linear.toml");
 
+/// The `mot17` preset's linear edge model (`models/edge-linear-mot17.toml`: extrapolation errors
+/// times the square root of the sequence's jitter over 1.5%), fitted by
+/// `tnt train ../shared/data/MOT17/train --arch linear --edge-rounds 1 --seed 0 --set ego_motion=false --jitter-power 0.5 --out models/edge-linear-mot17.toml`.
+pub const MOT17_LINEAR: &str = include_str!("../../../models/edge-linear-mot17.toml");
+
 /// The shipped appearance TrackletNet (`models/trackletnet-fast-app16.safetensors`: 16 whitened
 /// PCA rows of the re-ID embedding), used by `cost = "trackletnet"` when embeddings exist; trained by
 /// `tnt train ../shared/data/MOT17/train ../shared/data/MOT15/train/PETS09-S2L1 --arch fast --appearance-rows 16 --simulate-appearance --edges 0.5 --set ego_motion=false --steps 6000 --decay-steps 3000 --checkpoint-every 6000 --seed 0 --out models/trackletnet-fast-app16.safetensors`.
@@ -171,9 +176,10 @@ pub fn linear_to_toml(
     Ok(toml::to_string(&f)?)
 }
 
-/// The linear location edge model in `path`, or the built-in one.
+/// The linear location edge model in `path`, or the built-in one of `preset`.
 pub fn linear_model(
     path: Option<&std::path::Path>,
+    preset: crate::settings::Preset,
 ) -> anyhow::Result<tnt_track::linear::LinearModel> {
     use anyhow::Context;
     let names = &tnt_track::linear::FEATURE_NAMES;
@@ -183,7 +189,10 @@ pub fn linear_model(
                 std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             linear_from_toml(&text, &p.display().to_string(), names)
         }
-        None => linear_from_toml(DEFAULT_LINEAR, "built-in linear model", names),
+        None => {
+            let (text, what) = preset.linear_model();
+            linear_from_toml(text, what, names)
+        }
     }
 }
 

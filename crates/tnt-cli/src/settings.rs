@@ -5,13 +5,68 @@ use std::path::Path;
 use anyhow::{anyhow, bail, Context, Result};
 use tnt_track::TrackerConfig;
 
+/// A named set of settings and edge model, applied before `--config` and `--set`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Preset {
+    /// The defaults: chosen on the MOT17 first halves, and kept only where they also held on
+    /// PETS09-S2L1 and its moving-camera versions.
+    #[default]
+    Default,
+    /// MOT17-style data (tuned on the MOT17 first halves alone): `iou_thresh = 0.6`, and the
+    /// linear edge model whose extrapolation errors grow with the sequence's jitter
+    /// (`models/edge-linear-mot17.toml`). It loses on PETS09-S2L1.
+    Mot17,
+}
+
+impl Preset {
+    /// The preset's settings, as `key = TOML value`.
+    pub fn settings(self) -> &'static [(&'static str, &'static str)] {
+        match self {
+            Preset::Default => &[],
+            Preset::Mot17 => &[("iou_thresh", "0.6")],
+        }
+    }
+
+    /// The preset's built-in linear edge model: its TOML text and a name for errors.
+    pub fn linear_model(self) -> (&'static str, &'static str) {
+        match self {
+            Preset::Default => (crate::nn::DEFAULT_LINEAR, "built-in linear model"),
+            Preset::Mot17 => (crate::nn::MOT17_LINEAR, "built-in mot17 linear model"),
+        }
+    }
+
+    /// The name `--preset` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Default => "default",
+            Preset::Mot17 => "mot17",
+        }
+    }
+}
+
 /// Loads the configuration: defaults ← `file` ← `overrides` (each `key=value`, value in TOML syntax).
 pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<TrackerConfig> {
+    load_preset(Preset::Default, file, overrides)
+}
+
+/// Loads the configuration: defaults ← `preset` ← `file` ← `overrides`.
+pub fn load_preset(
+    preset: Preset,
+    file: Option<&Path>,
+    overrides: &[String],
+) -> Result<TrackerConfig> {
     let defaults =
         toml::Table::try_from(TrackerConfig::default()).context("serialising defaults")?;
     let mut table = defaults.clone();
     // Where each changed setting came from, to name it when its value does not fit.
     let mut origin: Vec<(String, String)> = Vec::new();
+    for (k, v) in preset.settings() {
+        let value: toml::Table = format!("v = {v}")
+            .parse()
+            .with_context(|| format!("--preset {}: `{k}`", preset.name()))?;
+        origin.push((format!("--preset {}: `{k}`", preset.name()), k.to_string()));
+        table.insert(k.to_string(), value["v"].clone());
+    }
     if let Some(f) = file {
         let text =
             std::fs::read_to_string(f).with_context(|| format!("{}: cannot read", f.display()))?;
@@ -99,10 +154,17 @@ fn keys(t: &toml::Table) -> String {
     t.keys().cloned().collect::<Vec<_>>().join(", ")
 }
 
-/// The defaults as a commented TOML document (for `tnt track --print-config`).
-pub fn defaults_toml() -> String {
-    let t = toml::Table::try_from(TrackerConfig::default()).unwrap_or_default();
-    let mut out = String::from("# tnt tracker settings (defaults). Use with --config FILE; override with --set key=value.\n[tracker]\n");
+/// The settings of `preset` as a commented TOML document (for `tnt track --print-config`).
+pub fn defaults_toml(preset: Preset) -> String {
+    let cfg = load_preset(preset, None, &[]).unwrap_or_default();
+    let t = toml::Table::try_from(cfg).unwrap_or_default();
+    let mut out = format!(
+        "# tnt tracker settings ({}). Use with --config FILE; override with --set key=value.\n[tracker]\n",
+        match preset {
+            Preset::Default => "defaults".to_string(),
+            p => format!("defaults with --preset {}", p.name()),
+        }
+    );
     out.push_str(&toml::to_string(&t).unwrap_or_default());
     out
 }

@@ -345,6 +345,71 @@ fn demo_prints_metrics() {
 }
 
 #[test]
+fn the_mot17_preset_is_its_settings_and_model_and_both_linear_models_reproduce() {
+    let mot17 = shared().join("MOT17/train");
+    let seq = mot17.join("MOT17-09-FRCNN");
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, args: &[&str]| {
+        let out = dir.path().join(name);
+        tnt()
+            .arg("track")
+            .arg(&seq)
+            .args(["--frames", "first-half"])
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        std::fs::read(out.join("MOT17-09-FRCNN.txt")).unwrap()
+    };
+    let model = models.join("edge-linear-mot17.toml");
+    let model = model.to_str().unwrap();
+    let preset = run("p", &["--preset", "mot17"]);
+    assert_eq!(
+        preset,
+        run("s", &["--set", "iou_thresh=0.6", "--model", model])
+    );
+    assert_ne!(preset, run("d", &[]));
+    // --set and --config come after the preset.
+    assert_eq!(
+        run("o", &["--preset", "mot17", "--set", "iou_thresh=0.5"]),
+        run("m", &["--model", model])
+    );
+    let o = tnt()
+        .args(["track", "--print-config", "--preset", "mot17"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && text.contains("iou_thresh = 0.6"),
+        "{text}"
+    );
+    // `tnt train` reproduces both shipped linear models byte for byte (the commands in nn.rs).
+    for (file, extra) in [
+        ("edge-linear.toml", vec![]),
+        ("edge-linear-mot17.toml", vec!["--jitter-power", "0.5"]),
+    ] {
+        let out = dir.path().join(file);
+        tnt()
+            .arg("train")
+            .arg(&mot17)
+            .args(["--arch", "linear", "--edge-rounds", "1", "--seed", "0"])
+            .args(["--set", "ego_motion=false"])
+            .args(&extra)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .success();
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            std::fs::read_to_string(models.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+}
+
+#[test]
 fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
     let root = shared().join("MOT17/train/MOT17-09-FRCNN");
     let dir = tempfile::tempdir().unwrap();

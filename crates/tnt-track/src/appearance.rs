@@ -318,6 +318,7 @@ mod tests {
             std: vec![1.0; 3],
             weights: vec![1.0, 2.0, 2.0],
             bias: -1.0,
+            jitter_power: 0.0,
         };
         assert!(stacked_cost(&m, 0.0, fs) < stacked_cost(&m, 0.0, fo));
     }

@@ -120,6 +120,8 @@ pub struct EdgeRound {
     pub edges: Vec<(usize, usize, u8)>,
     /// Appearance of every tracklet (empty without embeddings).
     pub appearance: Vec<TrackAppearance>,
+    /// The round's [`crate::linear::jitter`].
+    pub jitter: f64,
 }
 
 /// Generates tracklets from `dets` (frames `first..=last`, renumbered from 1) with `cfg`, after the
@@ -201,6 +203,7 @@ pub fn edge_round(
     };
     EdgeRound {
         image,
+        jitter: crate::linear::jitter(&tracklets),
         tracklets,
         features,
         edges,

@@ -71,8 +71,8 @@ pub enum TrackError {
         /// The vector (`mean`, `std` or `weights`).
         name: &'static str,
     },
-    /// A linear edge model with a scale <= 0 or a non-finite bias.
-    #[error("`std` must be positive and `bias` finite")]
+    /// A linear edge model with a scale <= 0, or a non-finite bias or jitter power.
+    #[error("`std` must be positive, `bias` and `jitter_power` finite")]
     ModelScale,
     /// Training edges of one class only.
     #[error("need edges of both classes, got {same} same-object of {total}")]

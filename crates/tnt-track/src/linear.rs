@@ -53,6 +53,40 @@ fn velocity(t: &Tracklet, head: bool, k: usize) -> (f64, f64) {
     (line_fit(&xs[..n]).2, line_fit(&ys[..n]).2)
 }
 
+/// The jitter [`LinearModel::jitter_power`] is measured against: 1.5% of a box height per frame,
+/// mid-range for the MOT17 sequences (0.6% to 3.5% on their first halves).
+pub const JITTER_REF: f64 = 0.015;
+
+/// How far a sequence's boxes stray from constant velocity: the median, over every three
+/// consecutive boxes of a tracklet, of the centre's second difference in box heights (0 when the
+/// tracklets hold fewer than 20 such steps). It needs no labels.
+pub fn jitter(tracklets: &[Tracklet]) -> f64 {
+    let mut r: Vec<f64> = Vec::with_capacity(tracklets.iter().map(|t| t.len()).sum());
+    for t in tracklets {
+        for w in t.boxes.windows(3) {
+            let c = |b: &tnt_mot::BBox| (b.x + b.w / 2.0, b.y + b.h / 2.0);
+            let ((x0, y0), (x1, y1), (x2, y2)) = (c(&w[0]), c(&w[1]), c(&w[2]));
+            let (dx, dy) = (x2 - 2.0 * x1 + x0, y2 - 2.0 * y1 + y0);
+            r.push(dx.hypot(dy) / w[2].h.max(1e-9));
+        }
+    }
+    if r.len() < 20 {
+        return 0.0;
+    }
+    let mid = r.len() / 2;
+    *r.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// The factor on the extrapolation errors for a sequence of jitter `jitter` under
+/// [`LinearModel::jitter_power`] `power`: (jitter / [`JITTER_REF`])^power, or 1 when either is 0.
+pub fn jitter_scale(jitter: f64, power: f64) -> f64 {
+    if power == 0.0 || jitter <= 0.0 {
+        1.0
+    } else {
+        (jitter / JITTER_REF).powf(power)
+    }
+}
+
 /// Features of the pair (`a`, `b` in any order), all scale-free: gap / max_gap, the centre
 /// extrapolation errors across the gap (per axis and total, in box sides), |log| height and width
 /// ratios, log lengths, mean scores, velocity differences and the raw centre jump (box heights per
@@ -63,6 +97,18 @@ pub fn edge_features(
     cfg: &TrackerConfig,
     image_h: f64,
 ) -> [f64; N_FEATURES] {
+    scaled_edge_features(a, b, cfg, image_h, 1.0)
+}
+
+/// [`edge_features`] with the three extrapolation errors multiplied by `error_scale` (see
+/// [`LinearModel::error_scale`]).
+pub fn scaled_edge_features(
+    a: &Tracklet,
+    b: &Tracklet,
+    cfg: &TrackerConfig,
+    image_h: f64,
+    error_scale: f64,
+) -> [f64; N_FEATURES] {
     let (first, second) = if a.end() <= b.end() { (a, b) } else { (b, a) };
     let p = first.boxes[first.len() - 1];
     let q = second.boxes[0];
@@ -72,7 +118,7 @@ pub fn edge_features(
     let v2 = velocity(second, true, cfg.gate_fit_frames);
     let mm = p.w.min(p.h).min(q.w).min(q.h).max(1e-9);
     let mean = |t: &Tracklet| t.scores.iter().sum::<f64>() / t.len().max(1) as f64;
-    let (ex, ey) = (ex / m, ey / m);
+    let (ex, ey) = (ex / m * error_scale, ey / m * error_scale);
     [
         gap / cfg.max_gap.max(1) as f64,
         ex,
@@ -104,6 +150,16 @@ pub struct LinearModel {
     pub weights: Vec<f64>,
     /// Intercept.
     pub bias: f64,
+    /// The extrapolation errors are multiplied by (sequence [`jitter`] / [`JITTER_REF`]) to this
+    /// power before standardisation (0, the default: not at all), so that the same error counts
+    /// for more where boxes jitter. Set by `tnt train --jitter-power`; the `mot17` preset's model
+    /// uses 0.5.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub jitter_power: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl LinearModel {
@@ -115,6 +171,15 @@ impl LinearModel {
             z += self.weights[k] * (v - self.mean[k]) / self.std[k];
         }
         z
+    }
+
+    /// The factor on the extrapolation errors of a sequence whose tracklets are `tracklets`
+    /// (1 when `jitter_power` is 0 or the jitter is unknown).
+    pub fn error_scale(&self, tracklets: &[Tracklet]) -> f64 {
+        if self.jitter_power == 0.0 {
+            return 1.0;
+        }
+        jitter_scale(jitter(tracklets), self.jitter_power)
     }
 
     /// Number of features the model reads.
@@ -145,7 +210,10 @@ impl LinearModel {
                 return Err(TrackError::ModelNonFinite { name });
             }
         }
-        if self.std.iter().any(|&s| s <= 0.0) || !self.bias.is_finite() {
+        if self.std.iter().any(|&s| s <= 0.0)
+            || !self.bias.is_finite()
+            || !self.jitter_power.is_finite()
+        {
             return Err(TrackError::ModelScale);
         }
         Ok(())
@@ -232,6 +300,7 @@ impl LinearModel {
             std,
             weights: beta[1..].to_vec(),
             bias: beta[0],
+            jitter_power: 0.0,
         })
     }
 }
@@ -281,8 +350,11 @@ impl EdgeScorer for LinearCost {
         image: (f64, f64),
         _emb: Option<&crate::appearance::Embeddings>,
     ) -> Result<Vec<f64>, TrackError> {
+        let scale = self.model.error_scale(tracklets);
         Ok(pairwise(tracklets, graph, |a, b| {
-            -self.model.logit(&edge_features(a, b, &self.cfg, image.1))
+            -self
+                .model
+                .logit(&scaled_edge_features(a, b, &self.cfg, image.1, scale))
         }))
     }
 }
@@ -315,5 +387,55 @@ mod tests {
             .count();
         assert_eq!(acc, 200);
         assert!(LinearModel::fit(&x, &[0; 200], 1e-3).is_err());
+    }
+
+    #[test]
+    fn jitter_is_the_median_second_difference_and_scales_the_errors() {
+        // Steady motion has no jitter; a box that zig-zags by d has second differences of 4d.
+        let steady = crate::tracklet::moving(1, 30, 0.0, 3.0, (0.0, 20.0, 40.0));
+        assert_eq!(jitter(std::slice::from_ref(&steady)), 0.0);
+        let mut zig = steady.clone();
+        for (k, b) in zig.boxes.iter_mut().enumerate() {
+            b.x = if k % 2 == 0 { 1.0 } else { -1.0 };
+        }
+        assert!((jitter(&[zig.clone()]) - 4.0 / 40.0).abs() < 1e-12);
+        // Too few steps to tell: unknown (0), and then no scaling.
+        let short = crate::tracklet::moving(1, 5, 0.0, 3.0, (0.0, 20.0, 40.0));
+        assert_eq!(jitter(&[short]), 0.0);
+        assert_eq!(jitter_scale(0.0, 0.5), 1.0);
+        assert_eq!(jitter_scale(0.06, 0.0), 1.0);
+        assert!((jitter_scale(0.06, 0.5) - 2.0).abs() < 1e-12);
+        // The errors (and only they) are scaled; a factor of 1 changes nothing.
+        let cfg = TrackerConfig::default();
+        let a = crate::tracklet::moving(1, 10, 0.0, 2.0, (0.0, 20.0, 40.0));
+        let b = crate::tracklet::moving(16, 10, 40.0, 2.0, (0.0, 20.0, 40.0));
+        let plain = edge_features(&a, &b, &cfg, 480.0);
+        assert_eq!(scaled_edge_features(&a, &b, &cfg, 480.0, 1.0), plain);
+        let doubled = scaled_edge_features(&a, &b, &cfg, 480.0, 2.0);
+        for k in 0..N_FEATURES {
+            let want = if (1..=3).contains(&k) {
+                2.0 * plain[k]
+            } else {
+                plain[k]
+            };
+            assert!(
+                (doubled[k] - want).abs() < 1e-12,
+                "feature {k}: {doubled:?} {plain:?}"
+            );
+        }
+        assert!(plain[3] > 0.0, "the pair has an error to scale: {plain:?}");
+        // A model without a jitter power ignores the jitter.
+        let mut m = LinearModel {
+            mean: vec![0.0; N_FEATURES],
+            std: vec![1.0; N_FEATURES],
+            weights: vec![0.0; N_FEATURES],
+            bias: 0.0,
+            jitter_power: 0.0,
+        };
+        assert_eq!(m.error_scale(&[zig.clone()]), 1.0);
+        m.jitter_power = 0.5;
+        assert!((m.error_scale(&[zig]) - (0.1f64 / JITTER_REF).sqrt()).abs() < 1e-12);
+        m.jitter_power = f64::NAN;
+        assert!(m.validate(N_FEATURES).is_err());
     }
 }
