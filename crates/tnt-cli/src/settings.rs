@@ -61,11 +61,8 @@ pub fn load_preset(
     // Where each changed setting came from, to name it when its value does not fit.
     let mut origin: Vec<(String, String)> = Vec::new();
     for (k, v) in preset.settings() {
-        let value: toml::Table = format!("v = {v}")
-            .parse()
-            .with_context(|| format!("--preset {}: `{k}`", preset.name()))?;
         origin.push((format!("--preset {}: `{k}`", preset.name()), k.to_string()));
-        table.insert(k.to_string(), value["v"].clone());
+        table.insert(k.to_string(), toml_value(v));
     }
     if let Some(f) = file {
         let text =
@@ -104,14 +101,8 @@ pub fn load_preset(
         if !table.contains_key(&k) {
             bail!("--set {o}: unknown setting `{k}` (known: {})", keys(&table));
         }
-        let value = match format!("v = {}", v.trim()).parse::<toml::Table>() {
-            Ok(mut t) => t
-                .remove("v")
-                .unwrap_or(toml::Value::String(v.trim().into())),
-            Err(_) => toml::Value::String(v.trim().into()),
-        };
         origin.push((format!("--set {o}"), k.clone()));
-        table.insert(k, value);
+        table.insert(k, toml_value(v));
     }
     let parse = |t: toml::Table| -> std::result::Result<TrackerConfig, toml::de::Error> {
         toml::Value::Table(t).try_into()
@@ -135,6 +126,17 @@ pub fn load_preset(
             None => anyhow!("{e}"),
         })?;
     Ok(cfg)
+}
+
+/// A setting's value written in TOML syntax (`0.6`, `"links"`, `true`), or else the bare text as
+/// a string (`--set linking=links`).
+fn toml_value(v: &str) -> toml::Value {
+    match format!("v = {}", v.trim()).parse::<toml::Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(v.trim().into())),
+        Err(_) => toml::Value::String(v.trim().into()),
+    }
 }
 
 /// The setting a `--set` key names (trimmed, `-` read as `_`).
