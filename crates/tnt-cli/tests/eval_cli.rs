@@ -339,15 +339,8 @@ fn the_motmetrics_protocol_gives_py_motmetrics_numbers() {
     // An empty result: precision is 0 / 0, shown as py-motmetrics shows it (NaN, JSON null).
     let dir = tempfile::tempdir().unwrap();
     let empty = tracker_dir(dir.path(), "empty", "PETS09-S2L1", "");
-    let out = eval(&gt, &empty)
-        .args(["--protocol", "motmetrics"])
-        .output()
-        .unwrap();
-    let table = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success() && table.contains(" 0.0% NaN 0.0%"),
-        "{table}"
-    );
+    let table = common::success_stdout(eval(&gt, &empty).args(["--protocol", "motmetrics"]));
+    assert!(table.contains(" 0.0% NaN 0.0%"), "{table}");
     let err = common::failure_stderr(eval(&gt, &fixtures).args([
         "--protocol",
         "motmetrics",

@@ -4,7 +4,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{failure_stderr, json_output, shared, tnt};
+use common::{failure_stderr, json_output, shared, success_stdout, tnt};
 use serde_json::Value;
 
 fn eval_json(gt: &Path, trk: &Path, frames: &str) -> Value {
@@ -320,13 +320,11 @@ fn device_option_runs_on_the_cpu_and_names_what_a_gpu_needs() {
 #[test]
 fn demo_prints_metrics() {
     let dir = tempfile::tempdir().unwrap();
-    let o = tnt()
-        .args(["demo", "--frames", "300", "--objects", "20", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = String::from_utf8_lossy(&o.stdout);
+    let text = success_stdout(
+        tnt()
+            .args(["demo", "--frames", "300", "--objects", "20", "--out"])
+            .arg(dir.path()),
+    );
     let line = text
         .lines()
         .find(|l| l.starts_with("tnt "))
@@ -376,15 +374,8 @@ fn the_mot17_preset_is_its_settings_and_model_and_both_linear_models_reproduce()
         run("o", &["--preset", "mot17", "--set", "iou_thresh=0.5"]),
         run("m", &["--model", model])
     );
-    let o = tnt()
-        .args(["track", "--print-config", "--preset", "mot17"])
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success() && text.contains("iou_thresh = 0.6"),
-        "{text}"
-    );
+    let text = success_stdout(tnt().args(["track", "--print-config", "--preset", "mot17"]));
+    assert!(text.contains("iou_thresh = 0.6"), "{text}");
     // `tnt train` reproduces both shipped linear models byte for byte (the commands in nn.rs).
     for (file, extra) in [
         ("edge-linear.toml", vec![]),
@@ -441,15 +432,14 @@ fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
     let net =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/trackletnet-fast.safetensors");
     for (file, kind) in [(&model, "cost Linear"), (&net, "cost Trackletnet")] {
-        let o = tnt()
-            .args(["bench", "track"])
-            .arg(&root)
-            .args(["--repeat", "1", "--frames", "second-half", "--model"])
-            .arg(file)
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&o.stdout);
-        assert!(o.status.success() && text.contains(kind), "{text}");
+        let text = success_stdout(
+            tnt()
+                .args(["bench", "track"])
+                .arg(&root)
+                .args(["--repeat", "1", "--frames", "second-half", "--model"])
+                .arg(file),
+        );
+        assert!(text.contains(kind), "{text}");
     }
     // A model whose feature list does not match is refused, naming the file.
     let bad = dir.path().join("bad.toml");

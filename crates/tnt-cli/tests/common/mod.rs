@@ -35,13 +35,18 @@ pub fn fixture_tracker(name: &str, seq: &str) -> Vec<u8> {
 
 /// Runs a `tnt` command that prints JSON, asserting success (stderr shown on failure).
 pub fn json_output(cmd: &mut Command) -> serde_json::Value {
+    serde_json::from_str(&success_stdout(cmd)).unwrap()
+}
+
+/// Runs a `tnt` command that must succeed (its stderr shown if not); returns its stdout.
+pub fn success_stdout(cmd: &mut Command) -> String {
     let out = cmd.output().unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).unwrap()
+    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 /// Runs a `tnt` command that must fail; returns its stderr.
