@@ -21,6 +21,8 @@ trap 'rm -rf "$work"' EXIT
 rows=(
   "linear cost (default)|"
   "mot17 preset|--preset=mot17"
+  "mot17 preset, no hold|--preset=mot17 hold=0"
+  "linear, hold 15|hold=15"
   "linear, no reuniting|reunite_gap=0"
   "linear, no end extension|extend=0"
   "linear, no border completion|border_window=0"

@@ -63,8 +63,9 @@ pub struct TrackArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Settings and built-in edge model for a kind of data, applied before --config and --set:
-    /// `default`, or `mot17` (tuned on the MOT17 first halves alone: `iou_thresh = 0.6` and a
-    /// linear model whose errors grow with each sequence's jitter; worse on PETS09-S2L1).
+    /// `default`, or `mot17` (tuned on the MOT17 first halves alone: `iou_thresh = 0.6`,
+    /// `hold = 15` and a linear model whose errors grow with each sequence's jitter; worse on
+    /// PETS09-S2L1).
     #[arg(long, value_enum, default_value = "default")]
     pub preset: settings::Preset,
     /// TOML settings file (a [tracker] table).

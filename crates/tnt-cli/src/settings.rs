@@ -12,8 +12,8 @@ pub enum Preset {
     /// PETS09-S2L1 and its moving-camera versions.
     #[default]
     Default,
-    /// MOT17-style data (tuned on the MOT17 first halves alone): `iou_thresh = 0.6`, and the
-    /// linear edge model whose extrapolation errors grow with the sequence's jitter
+    /// MOT17-style data (tuned on the MOT17 first halves alone): `iou_thresh = 0.6`, `hold = 15`,
+    /// and the linear edge model whose extrapolation errors grow with the sequence's jitter
     /// (`models/edge-linear-mot17.toml`). It loses on PETS09-S2L1.
     Mot17,
 }
@@ -23,7 +23,7 @@ impl Preset {
     pub fn settings(self) -> &'static [(&'static str, &'static str)] {
         match self {
             Preset::Default => &[],
-            Preset::Mot17 => &[("iou_thresh", "0.6")],
+            Preset::Mot17 => &[("iou_thresh", "0.6"), ("hold", "15")],
         }
     }
 

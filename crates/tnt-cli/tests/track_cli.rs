@@ -345,7 +345,8 @@ fn demo_prints_metrics() {
 #[test]
 fn the_mot17_preset_is_its_settings_and_model_and_both_linear_models_reproduce() {
     let mot17 = shared().join("MOT17/train");
-    let seq = mot17.join("MOT17-09-FRCNN");
+    // MOT17-02 has a static camera, so the preset's `hold` acts there.
+    let seq = mot17.join("MOT17-02-FRCNN");
     let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
     let dir = tempfile::tempdir().unwrap();
     let run = |name: &str, args: &[&str]| {
@@ -359,23 +360,55 @@ fn the_mot17_preset_is_its_settings_and_model_and_both_linear_models_reproduce()
             .arg(&out)
             .assert()
             .success();
-        std::fs::read(out.join("MOT17-09-FRCNN.txt")).unwrap()
+        std::fs::read(out.join("MOT17-02-FRCNN.txt")).unwrap()
     };
     let model = models.join("edge-linear-mot17.toml");
     let model = model.to_str().unwrap();
     let preset = run("p", &["--preset", "mot17"]);
-    assert_eq!(
-        preset,
-        run("s", &["--set", "iou_thresh=0.6", "--model", model])
-    );
+    let settings = [
+        "--set",
+        "iou_thresh=0.6",
+        "--set",
+        "hold=15",
+        "--model",
+        model,
+    ];
+    assert_eq!(preset, run("s", &settings));
     assert_ne!(preset, run("d", &[]));
+    // The hold adds boxes beyond standing people's trajectory ends.
+    let unheld = run(
+        "u",
+        &settings[..2]
+            .iter()
+            .chain(&settings[4..])
+            .copied()
+            .collect::<Vec<_>>(),
+    );
+    let lines = |b: &[u8]| b.iter().filter(|&&c| c == b'\n').count();
+    assert!(
+        lines(&preset) > lines(&unheld),
+        "{} vs {}",
+        lines(&preset),
+        lines(&unheld)
+    );
     // --set and --config come after the preset.
     assert_eq!(
-        run("o", &["--preset", "mot17", "--set", "iou_thresh=0.5"]),
+        run(
+            "o",
+            &[
+                "--preset",
+                "mot17",
+                "--set",
+                "iou_thresh=0.5",
+                "--set",
+                "hold=0"
+            ]
+        ),
         run("m", &["--model", model])
     );
     let text = success_stdout(tnt().args(["track", "--print-config", "--preset", "mot17"]));
     assert!(text.contains("iou_thresh = 0.6"), "{text}");
+    assert!(text.contains("hold = 15"), "{text}");
     // `tnt train` reproduces both shipped linear models byte for byte (the commands in nn.rs).
     for (file, extra) in [
         ("edge-linear.toml", vec![]),

@@ -167,8 +167,17 @@ pub struct TrackerConfig {
     pub reunite_dist: f64,
     /// Largest speed at both ends, in box heights per frame, for `reunite_gap` (standing).
     pub reunite_speed: f64,
-    /// Margin, in box widths, that both ends keep from the image's left and right sides.
+    /// Margin, in box widths, that both ends keep from the image's left and right sides (for
+    /// `reunite_gap`, and the end held by `hold`).
     pub reunite_border: f64,
+    /// Frames to hold a standing person's first and last box still beyond the trajectory's ends,
+    /// where the camera is static (MOT17 ground truth keeps boxing people who stand hidden behind
+    /// others; PETS09's drops them; 0 = off, the default; 15 in `--preset mot17`; module
+    /// `trajectory`).
+    pub hold: u32,
+    /// Largest speed of a trajectory end, in box heights per frame over its last 10 boxes, for
+    /// `hold` (standing).
+    pub hold_speed: f64,
     /// Noise on interpolated gap rows of TrackletNet windows (the original adds it; 0 = deterministic).
     pub gap_noise: bool,
     /// Seed for everything random.
@@ -269,6 +278,7 @@ impl TrackerConfig {
         nonneg("reunite_dist", self.reunite_dist)?;
         nonneg("reunite_speed", self.reunite_speed)?;
         nonneg("reunite_border", self.reunite_border)?;
+        nonneg("hold_speed", self.hold_speed)?;
         nonneg("ego_deadband", self.ego_deadband)?;
         finite("det_thresh", self.det_thresh)?;
         finite("min_len_score", self.min_len_score)?;
@@ -325,6 +335,8 @@ impl Default for TrackerConfig {
             reunite_dist: 0.4,
             reunite_speed: 0.02,
             reunite_border: 0.5,
+            hold: 0,
+            hold_speed: 0.02,
             gap_noise: false,
             seed: 0,
             batch_size: 1024,

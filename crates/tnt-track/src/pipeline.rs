@@ -344,6 +344,10 @@ pub fn track(
     if let (Some(image), true) = (seq.image, cfg.border_window > 0) {
         crate::trajectory::complete_at_border(&mut records, image, cfg.border_window);
     }
+    if path.is_identity() && cfg.hold > 0 {
+        let width = seq.image.unwrap_or(ASSUMED_IMAGE).0;
+        records = crate::trajectory::hold_still(records, width, (1 + shift, len + shift), cfg);
+    }
     stats.trajectories = clusters.len();
     stats.clustering = cstats;
     stats.t_tracklets = (t1 - t0).as_secs_f64();

@@ -134,6 +134,48 @@ pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), windo
     }
 }
 
+/// Boxes at a trajectory end whose motion tells whether the person stands (for `hold`).
+const HOLD_FIT: usize = 10;
+
+/// Holds each trajectory's first and last box still for up to `cfg.hold` frames beyond it, within
+/// frames `lo..=hi`, where the person stands: the end's last [`HOLD_FIT`] boxes moved less than
+/// `cfg.hold_speed` box heights per frame, and the end box keeps `cfg.reunite_border` box widths
+/// from the left and right sides of an image `width` wide. `records` come trajectory by
+/// trajectory, in frame order (as `trajectories` makes them), and so does the result.
+pub fn hold_still(
+    records: Vec<TrackRecord>,
+    width: f64,
+    (lo, hi): (u32, u32),
+    cfg: &TrackerConfig,
+) -> Vec<TrackRecord> {
+    if cfg.hold == 0 {
+        return records;
+    }
+    let standing = |end: &TrackRecord, inner: &TrackRecord| {
+        let (e, i) = (&end.bbox, &inner.bbox);
+        let frames = end.frame.abs_diff(inner.frame).max(1) as f64;
+        let ((ex, ey), (ix, iy)) = (crate::graph::centre(e), crate::graph::centre(i));
+        let moved = (ex - ix).hypot(ey - iy);
+        let margin = cfg.reunite_border * e.w;
+        moved / frames < cfg.hold_speed * e.h && e.x >= margin && e.x2() <= width - margin
+    };
+    let mut out = Vec::with_capacity(records.len());
+    for run in records.chunk_by(|a, b| a.id == b.id) {
+        let n = run.len();
+        let (first, last) = (&run[0], &run[n - 1]);
+        if n >= HOLD_FIT && standing(first, &run[HOLD_FIT - 1]) {
+            let from = first.frame.saturating_sub(cfg.hold).max(lo);
+            out.extend((from..first.frame).map(|frame| TrackRecord { frame, ..*first }));
+        }
+        out.extend_from_slice(run);
+        if n >= HOLD_FIT && standing(last, &run[n - HOLD_FIT]) {
+            let to = last.frame.saturating_add(cfg.hold).min(hi);
+            out.extend((last.frame + 1..=to).map(|frame| TrackRecord { frame, ..*last }));
+        }
+    }
+    out
+}
+
 /// Boxes for the `steps` frames after the last present entry of `boxes` (`forward`) or before the
 /// first one (nearest first), moving at the constant velocity between the end box and the box up
 /// to `fit` frames inside; size and score are held. None when fewer than two boxes are present
@@ -316,6 +358,49 @@ mod tests {
         complete_at_border(&mut r2, (w, h), 1);
         assert_eq!(r2[3].bbox.w, 20.0);
         assert_eq!(r2[4], before[4], "no uncut box within the window");
+    }
+
+    #[test]
+    fn standing_ends_are_held_still_within_the_run_and_clear_of_the_sides() {
+        // Trajectory 1 stands at x = 50 over frames 20..=39, trajectory 2 walks 2 px per frame
+        // over the same frames, and trajectory 3 stands 5 px (a quarter of its width) from the left side.
+        let run = |id: i64, x0: f64, vx: f64| {
+            (20..40).map(move |f| TrackRecord {
+                frame: f,
+                id,
+                bbox: BBox::new(x0 + vx * (f - 20) as f64, 10.0, 20.0, 50.0),
+                score: 0.5,
+            })
+        };
+        let recs: Vec<TrackRecord> = run(1, 50.0, 0.0)
+            .chain(run(2, 100.0, 2.0))
+            .chain(run(3, 5.0, 0.0))
+            .collect();
+        let cfg = TrackerConfig {
+            hold: 15,
+            ..TrackerConfig::default()
+        };
+        let out = hold_still(recs.clone(), 400.0, (12, 45), &cfg);
+        let frames =
+            |id| -> Vec<u32> { out.iter().filter(|r| r.id == id).map(|r| r.frame).collect() };
+        // Held from frame 12 (the run's first; 15 would reach 5) to 45 (the run's last; 54).
+        assert_eq!(frames(1), (12..=45).collect::<Vec<_>>());
+        assert!(out
+            .iter()
+            .filter(|r| r.id == 1 && !(20..40).contains(&r.frame))
+            .all(|r| r.bbox == recs[0].bbox && r.score == 0.5));
+        assert_eq!(frames(2), (20..40).collect::<Vec<_>>(), "walking: not held");
+        assert_eq!(
+            frames(3),
+            (20..40).collect::<Vec<_>>(),
+            "at the side: not held"
+        );
+        // Trajectory by trajectory, in frame order, as before.
+        assert!(out
+            .windows(2)
+            .all(|w| w[0].id != w[1].id || w[0].frame < w[1].frame));
+        let off = TrackerConfig { hold: 0, ..cfg };
+        assert_eq!(hold_still(recs.clone(), 400.0, (1, 100), &off), recs);
     }
 
     #[test]
