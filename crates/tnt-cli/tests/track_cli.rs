@@ -628,6 +628,62 @@ fn a_bare_detection_file_is_tracked_as_one_sequence() {
 }
 
 #[test]
+fn clips_far_apart_in_one_file_are_tracked_as_if_alone() {
+    // MOT17-13's detections (a moving camera: its path comes from the tracklets), then the same
+    // detections again 5,000 and 19,000,000 frames later, in one bare file. The empty stretches
+    // are longer than any link, so each clip is tracked apart, with its own camera path, and
+    // gives the boxes that the clip alone gives (end extension off, so that the clips' ends are
+    // not clipped differently); a frame count of 19 million costs nothing.
+    let det =
+        std::fs::read_to_string(shared().join("MOT17/train/MOT17-13-FRCNN/det/det.txt")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (one, far) = (dir.path().join("one.txt"), dir.path().join("far.txt"));
+    std::fs::write(&one, &det).unwrap();
+    let shifted = |by: u32| -> String {
+        det.lines()
+            .map(|l| {
+                let (f, rest) = l.split_once(',').unwrap();
+                format!("{},{rest}\n", f.parse::<u32>().unwrap() + by)
+            })
+            .collect()
+    };
+    let text = format!("{det}{}{}", shifted(5_000), shifted(19_000_000));
+    std::fs::write(&far, text).unwrap();
+    let run = |input: &Path, name: &str| -> Vec<(u32, String)> {
+        let out = dir.path().join(name);
+        track(input, &out)
+            .args(["--image-size", "1920x1080", "--set", "extend=0"])
+            .assert()
+            .success();
+        let text = std::fs::read_to_string(out.join(format!("{name}.txt"))).unwrap();
+        text.lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                (f[0].parse().unwrap(), f[2..6].join(","))
+            })
+            .collect()
+    };
+    let mut alone = run(&one, "one");
+    alone.sort();
+    let all = run(&far, "far");
+    assert!(alone.len() > 5_000);
+    for (lo, hi) in [(0, 5_000), (5_000, 19_000_000), (19_000_000, u32::MAX)] {
+        let mut clip: Vec<(u32, String)> = all
+            .iter()
+            .filter(|(f, _)| *f > lo && *f <= hi)
+            .map(|(f, b)| (f - lo, b.clone()))
+            .collect();
+        clip.sort();
+        assert!(
+            clip == alone,
+            "clip after frame {lo}: {} boxes, alone {}",
+            clip.len(),
+            alone.len()
+        );
+    }
+}
+
+#[test]
 fn image_size_clips_the_boxes_of_a_bare_detection_file() {
     // One object walking out past the right edge of a 640x480 frame; the file says no size.
     // Its boxes leave the frame wholly from frame 27 (x >= 641).

@@ -21,6 +21,7 @@ pub use metrics::{Benchmark, Metrics, Value};
 pub use records::{BBox, Detection, GtLayout, GtRecord, TrackRecord};
 pub use seqinfo::SeqInfo;
 
-/// The most frames one sequence may have (`seqLength`, or a bare detection file's last frame):
-/// the tracker keeps about 100 bytes per frame, so this bounds that part of its memory near 2 GB.
+/// The most frames one sequence may have (`seqLength`, or a bare detection file's last frame);
+/// a larger frame number is taken for a typo. (The tracker keeps about 100 bytes per frame of a
+/// window with detections, and tracks windows apart across long stretches without any.)
 pub const MAX_FRAMES: u32 = 20_000_000;

@@ -52,6 +52,35 @@ pub struct RunStats {
     pub camera: CameraSource,
 }
 
+impl RunStats {
+    /// Adds the sizes and timings of another window of the same sequence (the frame count stays:
+    /// it is the whole run's). The camera source is the strongest of the two: frames, then
+    /// tracklets, then static.
+    fn add_window(&mut self, b: &RunStats) {
+        self.detections += b.detections;
+        self.tracklets += b.tracklets;
+        self.edges += b.edges;
+        self.trajectories += b.trajectories;
+        let (c, d) = (&mut self.clustering, &b.clustering);
+        c.passes = c.passes.max(d.passes);
+        c.splits += d.splits;
+        c.assigns += d.assigns;
+        c.merges += d.merges;
+        c.switches += d.switches;
+        c.breaks += d.breaks;
+        c.cost += d.cost;
+        self.t_tracklets += b.t_tracklets;
+        self.t_graph += b.t_graph;
+        self.t_costs += b.t_costs;
+        self.t_cluster += b.t_cluster;
+        self.camera = match (self.camera, b.camera) {
+            (CameraSource::Frames, _) | (_, CameraSource::Frames) => CameraSource::Frames,
+            (CameraSource::Tracklets, _) | (_, CameraSource::Tracklets) => CameraSource::Tracklets,
+            _ => CameraSource::Static,
+        };
+    }
+}
+
 /// Where a sequence's camera-motion compensation came from.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum CameraSource {
@@ -266,6 +295,10 @@ pub fn window_steps(steps: &[PairMotion], first: u32) -> &[PairMotion] {
 /// Tracks frames `first..=last` of a sequence as if it began at `first`. With embeddings in `seq`,
 /// frame-to-frame links are gated by `cfg.appearance_gate`, and `app_model` (if given) stacks
 /// appearance similarities on the scorer's edge costs.
+///
+/// Stretches of frames without detections that no link, reunion, end extension or hold can span
+/// ([`segments`]) split the frames into windows that are tracked one by one, so that memory
+/// follows the detections, not the frame count. Each window gets its own camera path.
 pub fn track(
     seq: &Sequence,
     cfg: &TrackerConfig,
@@ -274,6 +307,104 @@ pub fn track(
     app_model: Option<&LinearModel>,
 ) -> Result<TrackOutput, TrackError> {
     cfg.validate()?;
+    let windows = segments(seq.detections, seq.first, seq.last, cfg);
+    if windows.len() <= 1 {
+        return track_window(seq, cfg, scorer, motion, app_model);
+    }
+    let mut out = TrackOutput {
+        records: Vec::new(),
+        first: seq.first,
+        tracklets: Vec::new(),
+        edges: Vec::new(),
+        costs: Vec::new(),
+        clusters: Vec::new(),
+        stats: RunStats {
+            frames: seq.last + 1 - seq.first,
+            ..Default::default()
+        },
+    };
+    let mut next_id = 0;
+    for (first, last) in windows {
+        let part = track_window(
+            &Sequence {
+                first,
+                last,
+                ..*seq
+            },
+            cfg,
+            scorer,
+            motion,
+            app_model,
+        )?;
+        let tracklets = out.tracklets.len();
+        let ids = part.records.iter().map(|r| r.id).max().unwrap_or(0);
+        out.records
+            .extend(part.records.into_iter().map(|r| TrackRecord {
+                id: r.id + next_id,
+                ..r
+            }));
+        next_id += ids;
+        let shift = first - seq.first;
+        out.tracklets
+            .extend(part.tracklets.into_iter().map(|t| Tracklet {
+                start: t.start + shift,
+                ..t
+            }));
+        out.edges.extend(
+            part.edges
+                .iter()
+                .map(|&(i, j)| (i + tracklets, j + tracklets)),
+        );
+        out.costs.extend(part.costs);
+        out.clusters.extend(
+            part.clusters
+                .into_iter()
+                .map(|c| c.into_iter().map(|k| k + tracklets).collect()),
+        );
+        out.stats.add_window(&part.stats);
+    }
+    Ok(out)
+}
+
+/// Windows of frames `first..=last` that can be tracked apart: a window ends where the next
+/// detection lies more than `max(max_gap, reunite_gap) + 2 * max(extend, hold) + 1` frames after
+/// the last one, a stretch that no link, reunion, end extension or hold crosses. Each window runs
+/// from its first detection to its last, widened by `max(extend, hold)` frames on each side
+/// within `first..=last`; the first starts at `first` and the last ends at `last`. One window
+/// when the detections leave no such stretch (or there are none).
+pub fn segments(dets: &[Detection], first: u32, last: u32, cfg: &TrackerConfig) -> Vec<(u32, u32)> {
+    let mut frames: Vec<u32> = dets
+        .iter()
+        .map(|d| d.frame)
+        .filter(|f| (first..=last).contains(f))
+        .collect();
+    frames.sort_unstable();
+    frames.dedup();
+    let margin = cfg.extend.max(cfg.hold);
+    let span = cfg
+        .max_gap
+        .max(cfg.reunite_gap)
+        .saturating_add(margin.saturating_mul(2))
+        .saturating_add(1);
+    let mut out = vec![(first, last)];
+    for w in frames.windows(2) {
+        if w[1] - w[0] > span {
+            let cur = out.last_mut().expect("one window");
+            cur.1 = w[0].saturating_add(margin).min(last);
+            out.push((w[1].saturating_sub(margin).max(first), last));
+        }
+    }
+    out
+}
+
+/// [`track`] on one window, whatever its empty stretches.
+fn track_window(
+    seq: &Sequence,
+    cfg: &TrackerConfig,
+    scorer: &dyn EdgeScorer,
+    motion: &dyn MotionModel,
+    app_model: Option<&LinearModel>,
+) -> Result<TrackOutput, TrackError> {
     let len = seq.last + 1 - seq.first;
     let shift = seq.first - 1;
     let (idx, local) = local_window(seq.detections, seq.first, seq.last);
@@ -363,4 +494,43 @@ pub fn track(
         clusters,
         stats,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tnt_mot::BBox;
+
+    fn at(frames: &[u32]) -> Vec<Detection> {
+        frames
+            .iter()
+            .map(|&frame| Detection {
+                frame,
+                bbox: BBox::new(0.0, 0.0, 10.0, 20.0),
+                score: 1.0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn long_empty_stretches_split_the_frames_into_windows() {
+        // max(max_gap 90, reunite_gap 450) + 2 x max(extend 2, hold 15) + 1 = 481.
+        let cfg = TrackerConfig {
+            hold: 15,
+            ..TrackerConfig::default()
+        };
+        let dets = at(&[5, 3, 100, 581, 1100, 1101, 5000]);
+        assert_eq!(
+            segments(&dets, 1, 6000, &cfg),
+            vec![(1, 596), (1085, 1116), (4985, 6000)]
+        );
+        // A stretch of exactly 481 frames does not split; frames outside the run do not count.
+        assert_eq!(segments(&dets, 1, 1000, &cfg), vec![(1, 1000)]);
+        assert_eq!(segments(&at(&[1, 482]), 1, 482, &cfg), vec![(1, 482)]);
+        assert_eq!(
+            segments(&at(&[1, 483]), 1, 483, &cfg),
+            vec![(1, 16), (468, 483)]
+        );
+        assert_eq!(segments(&[], 7, 9, &cfg), vec![(7, 9)]);
+    }
 }
