@@ -307,6 +307,14 @@ pub fn track(
     app_model: Option<&LinearModel>,
 ) -> Result<TrackOutput, TrackError> {
     cfg.validate()?;
+    if let Some(e) = seq.embeddings {
+        if e.len() != seq.detections.len() {
+            return Err(TrackError::EmbeddingCount {
+                embeddings: e.len(),
+                detections: seq.detections.len(),
+            });
+        }
+    }
     let windows = segments(seq.detections, seq.first, seq.last, cfg);
     if windows.len() <= 1 {
         return track_window(seq, cfg, scorer, motion, app_model);
@@ -323,12 +331,25 @@ pub fn track(
             ..Default::default()
         },
     };
+    // Each window's detections (and their embeddings), in one pass: the windows are sorted and
+    // disjoint, so a detection's window is the last one starting at or before its frame.
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); windows.len()];
+    for (i, d) in seq.detections.iter().enumerate() {
+        let w = windows.partition_point(|&(a, _)| a <= d.frame);
+        if w > 0 && d.frame <= windows[w - 1].1 {
+            members[w - 1].push(i);
+        }
+    }
     let mut next_id = 0;
-    for (first, last) in windows {
+    for ((first, last), idx) in windows.into_iter().zip(members) {
+        let dets: Vec<Detection> = idx.iter().map(|&i| seq.detections[i]).collect();
+        let emb = seq.embeddings.map(|e| e.select(&idx));
         let part = track_window(
             &Sequence {
+                detections: &dets,
                 first,
                 last,
+                embeddings: emb.as_ref(),
                 ..*seq
             },
             cfg,
@@ -397,7 +418,8 @@ pub fn segments(dets: &[Detection], first: u32, last: u32, cfg: &TrackerConfig) 
     out
 }
 
-/// [`track`] on one window, whatever its empty stretches.
+/// [`track`] on one window, whatever its empty stretches (`seq`'s embeddings, if any, already
+/// checked: one per detection).
 fn track_window(
     seq: &Sequence,
     cfg: &TrackerConfig,
@@ -408,14 +430,6 @@ fn track_window(
     let len = seq.last + 1 - seq.first;
     let shift = seq.first - 1;
     let (idx, local) = local_window(seq.detections, seq.first, seq.last);
-    if let Some(e) = seq.embeddings {
-        if e.len() != seq.detections.len() {
-            return Err(TrackError::EmbeddingCount {
-                embeddings: e.len(),
-                detections: seq.detections.len(),
-            });
-        }
-    }
     let emb = seq.embeddings.map(|e| {
         let e = e.select(&idx);
         if cfg.appearance_noise > 0.0 {
