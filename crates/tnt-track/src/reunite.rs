@@ -14,8 +14,9 @@ use crate::tracklet::Tracklet;
 /// Largest |ln| ratio of the two heights.
 pub const HEIGHT_TOLERANCE: f64 = 0.2;
 
-/// Frames at each end over which the speed is measured.
-const SPEED_FRAMES: usize = 10;
+/// Frames at each end over which the speed is measured (here and in
+/// [`crate::trajectory::hold_still`]).
+pub(crate) const SPEED_FRAMES: usize = 10;
 
 /// One trajectory's two ends, and whether each is standing clear of the sides.
 struct Ends {
@@ -38,8 +39,13 @@ fn speed(t: &Tracklet, head: bool) -> f64 {
     } else {
         (t.boxes[t.len() - n], t.boxes[t.len() - 1])
     };
-    let (p, q) = (centre(&a), centre(&b));
-    (q.0 - p.0).hypot(q.1 - p.1) / (n - 1) as f64 / b.h.max(1e-9)
+    centre_speed(&a, &b, (n - 1) as f64, b.h)
+}
+
+/// How far the centre moved from `a` to `b` per frame over `frames` frames, in units of `height`.
+pub(crate) fn centre_speed(a: &BBox, b: &BBox, frames: f64, height: f64) -> f64 {
+    let (p, q) = (centre(a), centre(b));
+    (q.0 - p.0).hypot(q.1 - p.1) / frames / height.max(1e-9)
 }
 
 /// Whether `b` keeps `margin` box widths from the left and right sides and lies inside the top and

@@ -6,6 +6,7 @@ use tnt_mot::{BBox, TrackRecord};
 
 use crate::config::TrackerConfig;
 use crate::egomotion::median;
+use crate::reunite::{centre_speed, SPEED_FRAMES};
 use crate::tracklet::Tracklet;
 
 /// Builds output records from clusters of a run over frames `1..=len`. Frames are in the run's
@@ -134,11 +135,8 @@ pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), windo
     }
 }
 
-/// Boxes at a trajectory end whose motion tells whether the person stands (for `hold`).
-const HOLD_FIT: usize = 10;
-
 /// Holds each trajectory's first and last box still for up to `cfg.hold` frames beyond it, within
-/// frames `lo..=hi`, where the person stands: the end's last [`HOLD_FIT`] boxes moved less than
+/// frames `lo..=hi`, where the person stands: the end's last [`SPEED_FRAMES`] boxes moved less than
 /// `cfg.hold_speed` box heights per frame, and the end box keeps `cfg.reunite_border` box widths
 /// from the left and right sides of an image `width` wide. `records` come trajectory by
 /// trajectory, in frame order (as `trajectories` makes them), and so does the result.
@@ -152,23 +150,23 @@ pub fn hold_still(
         return records;
     }
     let standing = |end: &TrackRecord, inner: &TrackRecord| {
-        let (e, i) = (&end.bbox, &inner.bbox);
+        let e = &end.bbox;
         let frames = end.frame.abs_diff(inner.frame).max(1) as f64;
-        let ((ex, ey), (ix, iy)) = (crate::graph::centre(e), crate::graph::centre(i));
-        let moved = (ex - ix).hypot(ey - iy);
         let margin = cfg.reunite_border * e.w;
-        moved / frames < cfg.hold_speed * e.h && e.x >= margin && e.x2() <= width - margin
+        centre_speed(&inner.bbox, e, frames, e.h) < cfg.hold_speed
+            && e.x >= margin
+            && e.x2() <= width - margin
     };
     let mut out = Vec::with_capacity(records.len());
     for run in records.chunk_by(|a, b| a.id == b.id) {
         let n = run.len();
         let (first, last) = (&run[0], &run[n - 1]);
-        if n >= HOLD_FIT && standing(first, &run[HOLD_FIT - 1]) {
+        if n >= SPEED_FRAMES && standing(first, &run[SPEED_FRAMES - 1]) {
             let from = first.frame.saturating_sub(cfg.hold).max(lo);
             out.extend((from..first.frame).map(|frame| TrackRecord { frame, ..*first }));
         }
         out.extend_from_slice(run);
-        if n >= HOLD_FIT && standing(last, &run[n - HOLD_FIT]) {
+        if n >= SPEED_FRAMES && standing(last, &run[n - SPEED_FRAMES]) {
             let to = last.frame.saturating_add(cfg.hold).min(hi);
             out.extend((last.frame + 1..=to).map(|frame| TrackRecord { frame, ..*last }));
         }
