@@ -1,5 +1,6 @@
 //! `tnt train`: train TrackletNet on ground-truth trajectories, or fit the linear location and appearance edge models on the tracker's own labelled edges (first halves by default).
 
+use std::borrow::Borrow;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -128,8 +129,8 @@ pub struct TrainArgs {
 }
 
 /// One sequence's inputs, read once and shared by every pair source.
-struct SeqData {
-    seq: tnt_mot::SeqDir,
+pub(crate) struct SeqData {
+    pub(crate) seq: tnt_mot::SeqDir,
     len: u32,
     image: (f64, f64),
     gt: Vec<tnt_mot::GtRecord>,
@@ -147,16 +148,27 @@ struct SeqData {
 
 /// Reads every sequence's ground truth and detections (`--det`, scores normalised as `cfg` says).
 fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
-    use rayon::prelude::*;
     let mut seqs = Vec::new();
     for root in &a.data {
         seqs.extend(tnt_mot::discover(root, None)?);
     }
+    load_seqs(seqs, &a.det, cfg, a.app.no_cache)
+}
+
+/// Reads the ground truth, the detections (`det`, relative to each sequence folder) and the
+/// image-based camera motion (cached unless `no_cache`) of `seqs`.
+pub(crate) fn load_seqs(
+    seqs: Vec<tnt_mot::SeqDir>,
+    det: &std::path::Path,
+    cfg: &tnt_track::TrackerConfig,
+    no_cache: bool,
+) -> Result<Vec<SeqData>> {
+    use rayon::prelude::*;
     seqs.into_par_iter()
         .map(|seq| {
             let len = seq.info.seq_length;
             let (gt, _) = tnt_mot::records::load_gt(&seq.gt_path(), None, Some(len))?;
-            let mut dets = tnt_mot::records::load_detections(&seq.dir.join(&a.det), Some(len))?;
+            let mut dets = tnt_mot::records::load_detections(&seq.dir.join(det), Some(len))?;
             tnt_track::detections::normalise_scores(&mut dets, cfg.score_norm, cfg.rank_floor);
             let image = seq
                 .info
@@ -167,7 +179,7 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
                 &seq,
                 &dets,
                 cfg.motion,
-                crate::camera::cache_dir(a.app.no_cache).as_deref(),
+                crate::camera::cache_dir(no_cache).as_deref(),
             )?
             .map(|c| c.0);
             Ok(SeqData {
@@ -186,8 +198,8 @@ fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
 }
 
 /// Labelled tracker edges of every sequence's `frames`, `rounds` generation rounds each.
-fn edge_pool(
-    data: &[SeqData],
+fn edge_pool<D: Borrow<SeqData> + Sync>(
+    data: &[D],
     cfg: &tnt_track::TrackerConfig,
     frames: FrameSel,
     rounds: usize,
@@ -202,6 +214,7 @@ fn edge_pool(
         .par_iter()
         .enumerate()
         .map(|(k, s)| {
+            let s = s.borrow();
             let range = frames.resolve(s.len)?;
             let mut rng = Rng::new(seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
             Ok((0..aug.rounds.max(1))
@@ -292,16 +305,14 @@ fn fit_edge_model<const N: usize>(
     baseline: Option<Baseline<N>>,
 ) -> Result<LinearModel> {
     let pool = edge_pool(data, cfg, a.frames, a.edge_rounds, a.seed)?;
-    let (x, y) = edge_matrix(&pool, &feat);
     let (s, d) = pool.counts();
     eprintln!(
         "fitting the {what} on {} edges of {} ({s} same-object, {d} two-object; {} rounds)",
-        x.len(),
+        s + d,
         a.frames,
         a.edge_rounds
     );
-    let mut model = LinearModel::fit(&x, &y, a.l2)?;
-    model.bias += a.link_prior;
+    let (model, x, y) = fit_pool(&pool, &feat, a.l2, a.link_prior)?;
     let val = edge_pool(data, cfg, a.val_frames, 1, a.seed)?;
     let (vx, vy) = edge_matrix(&val, &feat);
     for (set, x, y) in [
@@ -319,6 +330,65 @@ fn fit_edge_model<const N: usize>(
         }
     }
     Ok(model)
+}
+
+/// Fits a class-balanced logistic model over `feat(round, first, second)` on every labelled edge of
+/// `pool` and adds the link prior to its bias; returns it with the features and labels it saw.
+fn fit_pool<const N: usize>(
+    pool: &EdgePool,
+    feat: impl Fn(&EdgeRound, usize, usize) -> [f64; N],
+    l2: f64,
+    link_prior: f64,
+) -> Result<(LinearModel, Vec<[f64; N]>, Vec<u8>)> {
+    let (x, y) = edge_matrix(pool, feat);
+    let mut model = LinearModel::fit(&x, &y, l2)?;
+    model.bias += link_prior;
+    Ok((model, x, y))
+}
+
+/// How the linear location model is fitted: the options of `tnt train --arch linear`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LinearFit {
+    /// Frames whose edges it is fitted on.
+    pub frames: FrameSel,
+    /// Tracklet-generation rounds per sequence (`--edge-rounds`).
+    pub rounds: usize,
+    /// Seed of the augmented rounds.
+    pub seed: u64,
+    /// L2 penalty (`--l2`).
+    pub l2: f64,
+    /// Link prior (`--link-prior`).
+    pub link_prior: f64,
+    /// Jitter power (`--jitter-power`).
+    pub jitter_power: f64,
+}
+
+/// The linear model's features of edge (`i`, `j`) of round `r`, under jitter power `power`.
+fn linear_features(
+    r: &EdgeRound,
+    i: usize,
+    j: usize,
+    cfg: &tnt_track::TrackerConfig,
+    power: f64,
+) -> [f64; tnt_track::linear::N_FEATURES] {
+    let scale = jitter_scale(r.jitter, power);
+    scaled_edge_features(&r.tracklets[i], &r.tracklets[j], cfg, r.image.1, scale)
+}
+
+/// The linear location model fitted on the tracker's labelled edges of `data` (what `tnt train
+/// --arch linear` fits, without its reports), for `tnt tune`'s folds.
+pub(crate) fn fit_linear<D: Borrow<SeqData> + Sync>(
+    data: &[D],
+    cfg: &tnt_track::TrackerConfig,
+    fit: &LinearFit,
+) -> Result<LinearModel> {
+    let pool = edge_pool(data, cfg, fit.frames, fit.rounds, fit.seed)?;
+    let feat = |r: &EdgeRound, i, j| linear_features(r, i, j, cfg, fit.jitter_power);
+    let (model, _, _) = fit_pool(&pool, feat, fit.l2, fit.link_prior)?;
+    Ok(LinearModel {
+        jitter_power: fit.jitter_power,
+        ..model
+    })
 }
 
 /// Writes a linear model file atomically and says so.
@@ -366,10 +436,7 @@ fn run_linear(a: &TrainArgs, cfg: &tnt_track::TrackerConfig, data: &[SeqData]) -
         data,
         cfg,
         "linear edge model",
-        |r, i, j| {
-            let scale = jitter_scale(r.jitter, a.jitter_power);
-            scaled_edge_features(&r.tracklets[i], &r.tracklets[j], cfg, r.image.1, scale)
-        },
+        |r, i, j| linear_features(r, i, j, cfg, a.jitter_power),
         None,
     )?;
     let model = LinearModel {

@@ -13,6 +13,7 @@ mod cmd_render;
 mod cmd_synth;
 mod cmd_track;
 mod cmd_train;
+mod cmd_tune;
 mod device;
 mod nn;
 mod plot;
@@ -83,6 +84,9 @@ enum Cmd {
     Train(cmd_train::TrainArgs),
     /// Score tracker results against ground truth with HOTA, CLEAR MOT and Identity (TrackEval-exact).
     Eval(cmd_eval::EvalArgs),
+    /// Choose settings on ground truth: track and score every point of a grid of settings,
+    /// optionally leaving one sequence out (the linear edge model refitted on the others).
+    Tune(cmd_tune::TuneArgs),
     /// Compute (and cache) the re-ID embedding of every detection of sequences with frame images.
     Embed(cmd_embed::EmbedArgs),
     /// Make a MOTChallenge sequence folder (img1/, seqinfo.ini, det/det.txt) from a video and its
@@ -134,6 +138,7 @@ fn main() -> std::process::ExitCode {
         Cmd::Track(a) => cmd_track::run(a),
         Cmd::Train(a) => cmd_train::run(a),
         Cmd::Eval(a) => cmd_eval::run(a),
+        Cmd::Tune(a) => cmd_tune::run(a),
         Cmd::Embed(a) => cmd_embed::run(a),
         Cmd::Import(a) => cmd_import::run(a),
         Cmd::Models(m) => cmd_models::run(m),

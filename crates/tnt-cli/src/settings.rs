@@ -55,6 +55,17 @@ pub fn load_preset(
     file: Option<&Path>,
     overrides: &[String],
 ) -> Result<TrackerConfig> {
+    let labelled: Vec<(&str, &str)> = overrides.iter().map(|o| ("--set", o.as_str())).collect();
+    load_labelled(preset, file, &labelled)
+}
+
+/// [`load_preset`] with each override `key=value` given with the option that named it (`--set`,
+/// `--grid`, ...), for its errors.
+pub fn load_labelled(
+    preset: Preset,
+    file: Option<&Path>,
+    overrides: &[(&str, &str)],
+) -> Result<TrackerConfig> {
     let defaults =
         toml::Table::try_from(TrackerConfig::default()).context("serialising defaults")?;
     let mut table = defaults.clone();
@@ -93,15 +104,18 @@ pub fn load_preset(
             table.insert(k, v);
         }
     }
-    for o in overrides {
+    for (flag, o) in overrides {
         let (k, v) = o
             .split_once('=')
-            .ok_or_else(|| anyhow!("--set {o}: expected key=value"))?;
+            .ok_or_else(|| anyhow!("{flag} {o}: expected key=value"))?;
         let k = setting_name(k);
         if !table.contains_key(&k) {
-            bail!("--set {o}: unknown setting `{k}` (known: {})", keys(&table));
+            bail!(
+                "{flag} {o}: unknown setting `{k}` (known: {})",
+                keys(&table)
+            );
         }
-        origin.push((format!("--set {o}"), k.clone()));
+        origin.push((format!("{flag} {o}"), k.clone()));
         table.insert(k, toml_value(v));
     }
     let parse = |t: toml::Table| -> std::result::Result<TrackerConfig, toml::de::Error> {
@@ -130,7 +144,7 @@ pub fn load_preset(
 
 /// A setting's value written in TOML syntax (`0.6`, `"links"`, `true`), or else the bare text as
 /// a string (`--set linking=links`).
-fn toml_value(v: &str) -> toml::Value {
+pub fn toml_value(v: &str) -> toml::Value {
     match format!("v = {}", v.trim()).parse::<toml::Table>() {
         Ok(mut t) => t
             .remove("v")

@@ -1,0 +1,548 @@
+//! `tnt tune`: settings chosen on ground truth. Every point of a grid of settings tracks every
+//! sequence and is scored; with `--refit`, leave one sequence out: the linear edge model is fitted
+//! afresh on the other sequences for each held-out one, as `tnt train --arch linear` fits it.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use rayon::prelude::*;
+use tnt_mot::{EvalOptions, FrameSel, Metrics, Numbering, SeqDir, Value};
+use tnt_track::config::CostKind;
+use tnt_track::TrackerConfig;
+
+use crate::cmd_train::{fit_linear, load_seqs, LinearFit, SeqData};
+use crate::settings::{self, Preset};
+
+/// Arguments of `tnt tune`.
+#[derive(Args, Debug)]
+#[command(after_help = "\
+Examples:
+  # The mot17 preset's two settings, leave one sequence out on the MOT17 first halves, with each
+  # fold's model fitted as the preset's built-in model is (README, The mot17 preset):
+  tnt tune ../shared/data/MOT17/train --refit --fit-with base --train-set ego_motion=false \\
+    --jitter-power 0.5 --grid iou_thresh=0.5,0.6 --grid hold=0,15 --out best.toml
+  # One setting around the preset, with its built-in model (no refit):
+  tnt tune ../shared/data/MOT17/train --preset mot17 --grid max_gap=60,90,120
+
+Every combination of the --grid values is a point. The points are ranked by --rank over all the
+sequences combined (TrackEval's combination, as `tnt eval` prints it). Only --frames is tracked
+and scored (default first-half, the tuning split of ../shared/data/README.md). Sequences are
+tracked with location features only (no re-ID embeddings); camera motion is estimated as in
+`tnt track`.")]
+pub struct TuneArgs {
+    /// Benchmark roots or sequence folders with gt/gt.txt (one or more).
+    #[arg(required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Only these sequences, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub seqs: Option<Vec<String>>,
+    /// Frames to track and score; with --refit also the frames the models are fitted on.
+    #[arg(long, default_value = "first-half", value_parser = FrameSel::parse)]
+    pub frames: FrameSel,
+    /// Detection file, relative to each sequence folder.
+    #[arg(long, default_value = "det/det.txt")]
+    pub det: PathBuf,
+    /// Settings and built-in edge model every point starts from, as in `tnt track`.
+    #[arg(long, value_enum, default_value = "default")]
+    pub preset: Preset,
+    /// TOML settings file (a [tracker] table), applied after the preset.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one setting at every point, e.g. --set max_gap=60 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// One axis of the grid: a setting and its values, comma-separated, each in TOML syntax as in
+    /// --set (repeatable; the points are every combination).
+    #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
+    pub grid: Vec<String>,
+    /// Leave one sequence out: fit the linear edge model on the other sequences for each held-out
+    /// sequence and point. The fit sees the default settings (not the preset's, as for the
+    /// built-in models), --config, --set, the point (see --fit-with) and --train-set. Without
+    /// it, every point uses the preset's edge model or --model.
+    #[arg(long)]
+    pub refit: bool,
+    /// With --refit: whether the models are fitted on tracklets made with the point's settings
+    /// (`point`: each point is judged with a model of its own) or without them (`base`: as the
+    /// `mot17` preset's model, fitted at the default `iou_thresh` and used at 0.6).
+    #[arg(long, value_enum, default_value = "point")]
+    pub fit_with: FitWith,
+    /// With --refit: override one setting for the tracklets the models are fitted on, and only
+    /// there (repeatable; the built-in models were fitted with ego_motion=false).
+    #[arg(long = "train-set", value_name = "KEY=VALUE")]
+    pub train_set: Vec<String>,
+    /// With --refit: the models' jitter power (as `tnt train --jitter-power`) [default: that of
+    /// the preset's built-in model].
+    #[arg(long, allow_negative_numbers = true)]
+    pub jitter_power: Option<f64>,
+    /// With --refit: L2 penalty of the models' weights.
+    #[arg(long, default_value_t = 1.0)]
+    pub l2: f64,
+    /// With --refit: the models' link prior.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub link_prior: f64,
+    /// With --refit: tracklet-generation rounds per training sequence (round 0 unaugmented).
+    #[arg(long, default_value_t = 1, value_parser = crate::at_least::<usize>(1))]
+    pub edge_rounds: usize,
+    /// Without --refit: the edge model file of every point (as `tnt track --model`).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// The metric that ranks the points.
+    #[arg(long, value_enum, default_value = "hota")]
+    pub rank: Rank,
+    /// Also print every point's score on each sequence.
+    #[arg(long)]
+    pub per_seq: bool,
+    /// Write the best point's settings (--set and the point) as a TOML file for
+    /// `tnt track --config` (written atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Which settings the tracklets of `tnt tune --refit`'s fits are made with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FitWith {
+    /// The point's settings too.
+    Point,
+    /// Only the defaults, --config, --set and --train-set.
+    Base,
+}
+
+/// The metric that ranks `tnt tune`'s points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Rank {
+    /// HOTA.
+    Hota,
+    /// IDF1.
+    Idf1,
+    /// MOTA.
+    Mota,
+}
+
+impl Rank {
+    /// The metric's name in [`Metrics::get`].
+    fn metric(self) -> &'static str {
+        match self {
+            Rank::Hota => "HOTA",
+            Rank::Idf1 => "IDF1",
+            Rank::Mota => "MOTA",
+        }
+    }
+}
+
+/// One grid axis: a setting and its values (TOML syntax).
+type Axis = (String, Vec<String>);
+
+/// Parses the `--grid` axes, refusing a missing `=`, an empty value and a setting named twice.
+fn axes(grid: &[String]) -> Result<Vec<Axis>> {
+    let mut out: Vec<Axis> = Vec::new();
+    for g in grid {
+        let (k, vs) = g
+            .split_once('=')
+            .with_context(|| format!("--grid {g}: expected KEY=V1,V2,..."))?;
+        let k = settings::setting_name(k);
+        let values: Vec<String> = vs.split(',').map(|v| v.trim().to_string()).collect();
+        if k.is_empty() || values.iter().any(|v| v.is_empty()) {
+            bail!("--grid {g}: expected KEY=V1,V2,... with no empty value");
+        }
+        if out.iter().any(|(o, _)| *o == k) {
+            bail!("--grid {g}: `{k}` is already an axis of the grid");
+        }
+        out.push((k, values));
+    }
+    Ok(out)
+}
+
+/// Every combination of the axes' values, the first axis slowest (one empty point without axes).
+fn points(axes: &[Axis]) -> Vec<Vec<(String, String)>> {
+    axes.iter().fold(vec![Vec::new()], |acc, (k, values)| {
+        acc.iter()
+            .flat_map(|p| {
+                values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push((k.clone(), v.clone()));
+                    q
+                })
+            })
+            .collect()
+    })
+}
+
+/// A point's settings: for tracking (preset, --config, --set, the point) and, with --refit, for
+/// the tracklets the models are fitted on (defaults, --config, --set, the point, --train-set).
+struct Point {
+    values: Vec<(String, String)>,
+    track: TrackerConfig,
+    train: Option<TrackerConfig>,
+}
+
+impl Point {
+    fn new(a: &TuneArgs, values: Vec<(String, String)>) -> Result<Point> {
+        let grid: Vec<String> = values.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        let base: Vec<(&str, &str)> = a
+            .set
+            .iter()
+            .map(|s| ("--set", s.as_str()))
+            .chain(grid.iter().map(|g| ("--grid", g.as_str())))
+            .collect();
+        let mut track = settings::load_labelled(a.preset, a.config.as_deref(), &base)?;
+        crate::cmd_track::cost_for_model(&mut track, a.model.as_deref(), &a.set);
+        let train = if a.refit {
+            if track.cost != CostKind::Linear {
+                bail!(
+                    "--refit fits the linear edge model, but the settings ask for cost = {:?}",
+                    track.cost
+                );
+            }
+            let with: Vec<(&str, &str)> = base
+                .iter()
+                .copied()
+                .filter(|&(flag, _)| flag == "--set" || a.fit_with == FitWith::Point)
+                .chain(a.train_set.iter().map(|s| ("--train-set", s.as_str())))
+                .collect();
+            Some(settings::load_labelled(
+                Preset::Default,
+                a.config.as_deref(),
+                &with,
+            )?)
+        } else {
+            None
+        };
+        Ok(Point {
+            values,
+            track,
+            train,
+        })
+    }
+
+    /// `key = value, ...`, or `(the base settings)`.
+    fn label(&self) -> String {
+        if self.values.is_empty() {
+            return "(the base settings)".into();
+        }
+        self.values
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// A metric of `m` as a percentage (fractions) or a count.
+fn value(m: &Metrics, name: &str) -> f64 {
+    match m.get(name) {
+        Some(Value::Float(v)) => 100.0 * v,
+        Some(Value::Int(i)) => i as f64,
+        None => f64::NAN,
+    }
+}
+
+/// Runs `tnt tune`.
+pub fn run(a: TuneArgs) -> Result<()> {
+    if !a.refit
+        && (!a.train_set.is_empty()
+            || a.fit_with != FitWith::Point
+            || a.jitter_power.is_some()
+            || a.l2 != 1.0
+            || a.link_prior != 1.0
+            || a.edge_rounds != 1)
+    {
+        bail!(
+            "--fit-with, --train-set, --jitter-power, --l2, --link-prior and --edge-rounds belong \
+             to --refit"
+        );
+    }
+    if a.refit && a.model.is_some() {
+        bail!("--model gives every point one edge model; --refit fits one per fold instead");
+    }
+    let axes = axes(&a.grid)?;
+    let pts: Vec<Point> = points(&axes)
+        .into_iter()
+        .map(|v| Point::new(&a, v))
+        .collect::<Result<_>>()?;
+    let mut seqs: Vec<SeqDir> = Vec::new();
+    for root in &a.data {
+        seqs.extend(tnt_mot::discover(root, a.seqs.as_deref())?);
+    }
+    if seqs.is_empty() {
+        bail!("no sequences found");
+    }
+    if a.refit && seqs.len() < 2 {
+        bail!("--refit leaves one sequence out: it needs at least two sequences");
+    }
+    let gts = tnt_mot::eval::load_all_gt(&seqs).context("tnt tune scores against gt/gt.txt")?;
+    let jitter_power = match a.jitter_power {
+        Some(p) => p,
+        None => crate::nn::linear_model(None, a.preset)?.jitter_power,
+    };
+    let fit = LinearFit {
+        frames: a.frames,
+        rounds: a.edge_rounds,
+        seed: 0,
+        l2: a.l2,
+        link_prior: a.link_prior,
+        jitter_power,
+    };
+    let camera_cache = crate::camera::cache_dir(false);
+    let opts = EvalOptions {
+        benchmark: None,
+        frames: a.frames,
+        numbering: Numbering::Original,
+    };
+    let bar = crate::report::progress(
+        (pts.len() * seqs.len()) as u64,
+        "{bar:30} {pos}/{len} sequences tracked and scored {msg}",
+    );
+    // Per point: the metrics of every sequence, in order.
+    let scores: Vec<Vec<Metrics>> = pts
+        .iter()
+        .map(|p| {
+            let data: Option<Vec<SeqData>> = match &p.train {
+                Some(cfg) => Some(load_seqs(seqs.clone(), &a.det, cfg, false)?),
+                None => None,
+            };
+            let shared = match &data {
+                None => Some(crate::cmd_track::scorer(
+                    &p.track,
+                    a.model.as_deref(),
+                    a.preset,
+                )?),
+                Some(_) => None,
+            };
+            let per_seq = (0..seqs.len())
+                .into_par_iter()
+                .map(|k| {
+                    let fold;
+                    let scorer: &dyn tnt_track::cost::EdgeScorer = match (&data, &shared) {
+                        (Some(d), _) => {
+                            let others: Vec<&SeqData> = d
+                                .iter()
+                                .enumerate()
+                                .filter(|&(j, _)| j != k)
+                                .map(|(_, s)| s)
+                                .collect();
+                            let cfg = p.train.as_ref().expect("refit points have train settings");
+                            let model = fit_linear(&others, cfg, &fit).with_context(|| {
+                                format!("fitting the edge model without {}", seqs[k].name())
+                            })?;
+                            fold = tnt_track::linear::LinearCost {
+                                model,
+                                cfg: p.track.clone(),
+                            };
+                            &fold
+                        }
+                        (None, Some(s)) => s.as_ref(),
+                        (None, None) => unreachable!("a point without refit has a scorer"),
+                    };
+                    let out = crate::cmd_track::track_sequence(
+                        &seqs[k],
+                        &a.det,
+                        a.frames,
+                        &p.track,
+                        scorer,
+                        None,
+                        camera_cache.as_deref(),
+                    )?;
+                    let len = seqs[k].info.seq_length;
+                    let (first, last) = a.frames.resolve(len)?;
+                    // Scored as `tnt eval` scores the file `tnt track` writes: sorted, 3 decimals.
+                    let name = Path::new(seqs[k].name());
+                    let text = tnt_mot::records::format_tracks(&out.records);
+                    let records = tnt_mot::records::parse_tracks(text.as_bytes(), name, Some(len))?;
+                    let r =
+                        tnt_mot::eval::eval_records(&gts[k], &records, name, &opts, first, last)?;
+                    bar.inc(1);
+                    Ok(r.metrics)
+                })
+                .collect::<Result<Vec<Metrics>>>()?;
+            Ok(per_seq)
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    print!("{}", report(&a, &axes, &pts, &seqs, &scores));
+    let best = best_point(&scores, a.rank);
+    if let Some(out) = &a.out {
+        let text = best_toml(&a, &pts[best], seqs.len(), pts.len())?;
+        tnt_mot::records::write_atomic(out, text.as_bytes())
+            .with_context(|| format!("writing {}", out.display()))?;
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}
+
+/// The index of the point with the highest combined `rank` metric (the first on a tie).
+fn best_point(scores: &[Vec<Metrics>], rank: Rank) -> usize {
+    let combined: Vec<f64> = scores
+        .iter()
+        .map(|s| value(&Metrics::combine(s), rank.metric()))
+        .collect();
+    (0..combined.len())
+        .fold(None::<usize>, |b, k| match b {
+            Some(j) if combined[j] >= combined[k] => Some(j),
+            _ => Some(k),
+        })
+        .unwrap_or(0)
+}
+
+/// The table of points: one column per axis, then HOTA, IDF1, MOTA and IDSW of all sequences
+/// combined (and of each sequence with --per-seq), and the best point.
+fn report(
+    a: &TuneArgs,
+    axes: &[Axis],
+    pts: &[Point],
+    seqs: &[SeqDir],
+    scores: &[Vec<Metrics>],
+) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let how = if a.refit {
+        "leave one sequence out (the linear edge model fitted on the others for each)"
+    } else {
+        "one edge model for all"
+    };
+    let _ = writeln!(
+        out,
+        "tnt tune: {} sequences, {}, {how}; {} points, preset {}",
+        seqs.len(),
+        a.frames,
+        pts.len(),
+        a.preset.name()
+    );
+    let widths: Vec<usize> = axes
+        .iter()
+        .map(|(k, vs)| vs.iter().map(|v| v.len()).max().unwrap_or(0).max(k.len()) + 2)
+        .collect();
+    let seq_w = seqs
+        .iter()
+        .map(|s| s.name().len())
+        .max()
+        .unwrap_or(8)
+        .max(8)
+        + 2;
+    let mut header = String::new();
+    if a.per_seq {
+        let _ = write!(header, "{:<seq_w$}", "sequence");
+    }
+    for ((k, _), w) in axes.iter().zip(&widths) {
+        let _ = write!(header, "{k:<w$}");
+    }
+    let _ = writeln!(
+        out,
+        "{header}{:>8}{:>8}{:>8}{:>7}",
+        "HOTA", "IDF1", "MOTA", "IDSW"
+    );
+    let row = |out: &mut String, name: Option<&str>, p: &Point, m: &Metrics| {
+        if let Some(n) = name {
+            let _ = write!(out, "{n:<seq_w$}");
+        }
+        for ((_, v), w) in p.values.iter().zip(&widths) {
+            let _ = write!(out, "{v:<w$}");
+        }
+        let _ = writeln!(
+            out,
+            "{:>8.2}{:>8.2}{:>8.2}{:>7}",
+            value(m, "HOTA"),
+            value(m, "IDF1"),
+            value(m, "MOTA"),
+            value(m, "IDSW")
+        );
+    };
+    for (p, s) in pts.iter().zip(scores) {
+        let all = Metrics::combine(s);
+        if a.per_seq {
+            for (seq, m) in seqs.iter().zip(s) {
+                row(&mut out, Some(seq.name()), p, m);
+            }
+            row(&mut out, Some("COMBINED"), p, &all);
+        } else {
+            row(&mut out, None, p, &all);
+        }
+    }
+    let b = best_point(scores, a.rank);
+    let m = Metrics::combine(&scores[b]);
+    let _ = writeln!(
+        out,
+        "best by {}: {} ({:.2} / {:.2} / {:.2} HOTA / IDF1 / MOTA)",
+        a.rank.metric(),
+        pts[b].label(),
+        value(&m, "HOTA"),
+        value(&m, "IDF1"),
+        value(&m, "MOTA")
+    );
+    out
+}
+
+/// The best point's settings (--set, then the point) as a `[tracker]` TOML document.
+fn best_toml(a: &TuneArgs, p: &Point, n_seqs: usize, n_points: usize) -> Result<String> {
+    let mut table = toml::Table::new();
+    let set = a.set.iter().filter_map(|s| s.split_once('='));
+    for (k, v) in set.chain(p.values.iter().map(|(k, v)| (k.as_str(), v.as_str()))) {
+        table.insert(settings::setting_name(k), settings::toml_value(v));
+    }
+    let mut doc = toml::Table::new();
+    doc.insert("tracker".into(), toml::Value::Table(table));
+    let config = match &a.config {
+        Some(c) => format!(" --config {} (first)", c.display()),
+        None => String::new(),
+    };
+    Ok(format!(
+        "# tnt tune: the best of {n_points} points by {} on {n_seqs} sequences ({}{}).\n\
+         # Use with: tnt track --preset {}{config} --config THIS_FILE\n{}",
+        a.rank.metric(),
+        a.frames,
+        if a.refit {
+            ", leave one sequence out"
+        } else {
+            ""
+        },
+        a.preset.name(),
+        toml::to_string(&doc).context("writing the settings as TOML")?
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_is_every_combination_first_axis_slowest() {
+        let ax = axes(&["hold=0,15".into(), "iou-thresh = 0.5, 0.6".into()]).unwrap();
+        assert_eq!(ax[1].0, "iou_thresh");
+        let p = points(&ax);
+        let flat: Vec<String> = p
+            .iter()
+            .map(|q| {
+                q.iter()
+                    .map(|(k, v)| format!("{k}={v}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .collect();
+        assert_eq!(
+            flat,
+            [
+                "hold=0 iou_thresh=0.5",
+                "hold=0 iou_thresh=0.6",
+                "hold=15 iou_thresh=0.5",
+                "hold=15 iou_thresh=0.6"
+            ]
+        );
+        assert_eq!(points(&[]), vec![Vec::new()]);
+    }
+
+    #[test]
+    fn bad_axes_are_refused_with_the_axis_named() {
+        for (bad, says) in [
+            ("hold", "expected KEY=V1,V2"),
+            ("hold=0,,15", "no empty value"),
+            ("=1", "no empty value"),
+        ] {
+            let e = axes(&[bad.into()]).unwrap_err().to_string();
+            assert!(e.contains(bad) && e.contains(says), "{e}");
+        }
+        let e = axes(&["hold=0".into(), "hold=15".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("already an axis"), "{e}");
+    }
+}

@@ -1,0 +1,174 @@
+//! `tnt tune` end to end: its scores are those of `tnt train`, `tnt track` and `tnt eval` run by
+//! hand, leave one sequence out; its best settings file tracks as it scored; bad grids are named.
+
+mod common;
+
+use std::path::Path;
+
+use common::{failure_stderr, json_output, shared, success_stdout, tnt};
+
+const SEQS: [&str; 3] = ["MOT17-02-FRCNN", "MOT17-09-FRCNN", "MOT17-11-FRCNN"];
+
+/// HOTA, IDF1, MOTA (percent, two decimals as printed) and IDSW of the table row whose grid
+/// values are `values` (the row's leading cells).
+fn row(stdout: &str, values: &[&str]) -> [String; 4] {
+    let line = stdout
+        .lines()
+        .find(|l| {
+            let cells: Vec<&str> = l.split_whitespace().collect();
+            cells.len() == values.len() + 4 && cells[..values.len()] == *values
+        })
+        .unwrap_or_else(|| panic!("no row {values:?} in\n{stdout}"));
+    let cells: Vec<String> = line.split_whitespace().map(String::from).collect();
+    let n = cells.len();
+    [
+        cells[n - 4].clone(),
+        cells[n - 3].clone(),
+        cells[n - 2].clone(),
+        cells[n - 1].clone(),
+    ]
+}
+
+/// The same four numbers from `tnt eval --format json` of `trk` on the first halves of SEQS.
+fn eval_row(root: &Path, trk: &Path) -> [String; 4] {
+    let v = json_output(
+        tnt()
+            .args(["eval", "--format", "json", "--frames", "first-half"])
+            .args(["--seqs", &SEQS.join(","), "--gt"])
+            .arg(root)
+            .arg("--tracker")
+            .arg(trk),
+    );
+    let c = &v["combined"];
+    let pct = |k: &str| format!("{:.2}", 100.0 * c[k].as_f64().unwrap());
+    [
+        pct("HOTA"),
+        pct("IDF1"),
+        pct("MOTA"),
+        c["IDSW"].as_i64().unwrap().to_string(),
+    ]
+}
+
+#[test]
+fn leave_one_sequence_out_scores_what_train_track_and_eval_score_by_hand() {
+    let root = shared().join("MOT17/train");
+    let dir = tempfile::tempdir().unwrap();
+    let out = success_stdout(
+        tnt()
+            .arg("tune")
+            .arg(&root)
+            .args(["--seqs", &SEQS.join(","), "--refit"])
+            .args(["--train-set", "ego_motion=false", "--grid", "hold=0,15"]),
+    );
+    assert!(out.contains("leave one sequence out"), "{out}");
+    // By hand, for the point hold = 15: fit on two first halves, track the third.
+    let trk = dir.path().join("by-hand");
+    for held in SEQS {
+        let model = dir.path().join(format!("{held}.toml"));
+        let mut train = tnt();
+        train.arg("train");
+        for s in SEQS.iter().filter(|&&s| s != held) {
+            train.arg(root.join(s));
+        }
+        train
+            .args(["--arch", "linear", "--edge-rounds", "1", "--seed", "0"])
+            .args(["--set", "ego_motion=false", "--set", "hold=15", "--out"])
+            .arg(&model)
+            .assert()
+            .success();
+        tnt()
+            .arg("track")
+            .arg(&root)
+            .args(["--seqs", held, "--frames", "first-half", "--set", "hold=15"])
+            .arg("--model")
+            .arg(&model)
+            .arg("--out")
+            .arg(&trk)
+            .assert()
+            .success();
+    }
+    assert_eq!(row(&out, &["15"]), eval_row(&root, &trk));
+    // The hold changes the score, so the two rows are two points.
+    assert_ne!(row(&out, &["0"]), row(&out, &["15"]));
+}
+
+#[test]
+fn the_best_settings_file_tracks_as_its_point_scored() {
+    let root = shared().join("MOT17/train");
+    let dir = tempfile::tempdir().unwrap();
+    let best = dir.path().join("best.toml");
+    let seqs = SEQS.join(",");
+    let out = success_stdout(
+        tnt()
+            .arg("tune")
+            .arg(&root)
+            .args(["--seqs", &seqs, "--preset", "mot17", "--rank", "idf1"])
+            .args(["--set", "extend=3", "--grid", "max_gap=45,90"])
+            .arg("--out")
+            .arg(&best),
+    );
+    let text = std::fs::read_to_string(&best).unwrap();
+    assert!(
+        text.contains("--preset mot17") && text.contains("extend = 3"),
+        "{text}"
+    );
+    let gap = if text.contains("max_gap = 45") {
+        "45"
+    } else {
+        "90"
+    };
+    assert!(
+        out.contains(&format!("best by IDF1: max_gap = {gap}")),
+        "{out}"
+    );
+    // `tnt track` with the file: the same score as the best row.
+    let trk = dir.path().join("best");
+    tnt()
+        .arg("track")
+        .arg(&root)
+        .args([
+            "--seqs",
+            &seqs,
+            "--frames",
+            "first-half",
+            "--preset",
+            "mot17",
+        ])
+        .arg("--config")
+        .arg(&best)
+        .arg("--out")
+        .arg(&trk)
+        .assert()
+        .success();
+    assert_eq!(row(&out, &[gap]), eval_row(&root, &trk));
+    let rows: Vec<[String; 4]> = ["45", "90"].iter().map(|g| row(&out, &[g])).collect();
+    let idf1 = |r: &[String; 4]| r[1].parse::<f64>().unwrap();
+    assert!(idf1(&row(&out, &[gap])) >= rows.iter().map(idf1).fold(0.0, f64::max));
+}
+
+#[test]
+fn bad_grids_and_options_are_refused_with_what_is_wrong() {
+    let root = shared().join("MOT17/train");
+    let seqs = ["--seqs", "MOT17-09-FRCNN"];
+    for (args, says) in [
+        (vec!["--grid", "hold"], "--grid hold: expected KEY=V1,V2"),
+        (
+            vec!["--grid", "nope=1,2"],
+            "--grid nope=1: unknown setting `nope`",
+        ),
+        (vec!["--grid", "hold=0,-1"], "--grid hold=-1"),
+        (
+            vec!["--grid", "hold=0", "--grid", "hold=15"],
+            "already an axis",
+        ),
+        (vec!["--train-set", "ego_motion=false"], "belong to --refit"),
+        (
+            vec!["--refit", "--set", "cost=\"motion\""],
+            "--refit fits the linear edge model",
+        ),
+        (vec!["--refit"], "at least two sequences"),
+    ] {
+        let e = failure_stderr(tnt().arg("tune").arg(&root).args(seqs).args(&args));
+        assert!(e.contains(says), "{args:?}: {e}");
+    }
+}
