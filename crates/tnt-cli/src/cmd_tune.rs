@@ -90,13 +90,26 @@ pub struct TuneArgs {
     /// The metric that ranks the points.
     #[arg(long, value_enum, default_value = "hota")]
     pub rank: Rank,
-    /// Also print every point's score on each sequence.
+    /// Also print every point's score on each sequence (the CSV always has them).
     #[arg(long)]
     pub per_seq: bool,
+    /// Output: an aligned `table`, or `csv` (one row per point and sequence, `COMBINED` rows for
+    /// all sequences, metrics as fractions as in `tnt eval --format csv`).
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: Format,
     /// Write the best point's settings (--set and the point) as a TOML file for
     /// `tnt track --config` (written atomically).
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// How `tnt tune` prints its points.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// An aligned table with the best point named last.
+    Table,
+    /// Comma-separated values.
+    Csv,
 }
 
 /// Which settings the tracklets of `tnt tune --refit`'s fits are made with.
@@ -359,8 +372,14 @@ pub fn run(a: TuneArgs) -> Result<()> {
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
-    print!("{}", report(&a, &axes, &pts, &seqs, &scores));
     let best = best_point(&scores, a.rank);
+    match a.format {
+        Format::Table => print!("{}", report(&a, &axes, &pts, &seqs, &scores)),
+        Format::Csv => {
+            print!("{}", csv(&axes, &pts, &seqs, &scores));
+            eprintln!("best by {}: {}", a.rank.metric(), pts[best].label());
+        }
+    }
     if let Some(out) = &a.out {
         let text = best_toml(&a, &pts[best], seqs.len(), pts.len())?;
         tnt_mot::records::write_atomic(out, text.as_bytes())
@@ -469,6 +488,47 @@ fn report(
         value(&m, "IDF1"),
         value(&m, "MOTA")
     );
+    out
+}
+
+/// The points as CSV: `seq`, one column per axis, HOTA, IDF1, MOTA (fractions) and IDSW; every
+/// sequence's row, then the point's `COMBINED` row.
+fn csv(axes: &[Axis], pts: &[Point], seqs: &[SeqDir], scores: &[Vec<Metrics>]) -> String {
+    use std::fmt::Write as _;
+    let cell = |v: &str| {
+        if v.contains([',', '"', '\n']) {
+            format!("\"{}\"", v.replace('"', "\"\""))
+        } else {
+            v.to_string()
+        }
+    };
+    let mut out = String::from("seq");
+    for (k, _) in axes {
+        let _ = write!(out, ",{}", cell(k));
+    }
+    out.push_str(",HOTA,IDF1,MOTA,IDSW\n");
+    for (p, s) in pts.iter().zip(scores) {
+        let all = Metrics::combine(s);
+        let names = seqs
+            .iter()
+            .map(|q| q.name())
+            .chain(std::iter::once("COMBINED"));
+        for (name, m) in names.zip(s.iter().chain(std::iter::once(&all))) {
+            out.push_str(&cell(name));
+            for (_, v) in &p.values {
+                let _ = write!(out, ",{}", cell(v));
+            }
+            for k in ["HOTA", "IDF1", "MOTA", "IDSW"] {
+                match m.get(k) {
+                    Some(Value::Float(v)) => write!(out, ",{v}"),
+                    Some(Value::Int(i)) => write!(out, ",{i}"),
+                    None => write!(out, ","),
+                }
+                .expect("writing to a String");
+            }
+            out.push('\n');
+        }
+    }
     out
 }
 

@@ -88,6 +88,30 @@ fn leave_one_sequence_out_scores_what_train_track_and_eval_score_by_hand() {
             .success();
     }
     assert_eq!(row(&out, &["15"]), eval_row(&root, &trk));
+    // The CSV holds the same numbers, every sequence's row and each point's COMBINED row.
+    let csv = success_stdout(
+        tnt()
+            .arg("tune")
+            .arg(&root)
+            .args(["--seqs", &SEQS.join(","), "--refit", "--format", "csv"])
+            .args(["--train-set", "ego_motion=false", "--grid", "hold=0,15"]),
+    );
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "seq,hold,HOTA,IDF1,MOTA,IDSW");
+    assert_eq!(lines.len(), 1 + 2 * (SEQS.len() + 1), "{csv}");
+    let combined: Vec<&str> = lines
+        .iter()
+        .find(|l| l.starts_with("COMBINED,15,"))
+        .unwrap()
+        .split(',')
+        .collect();
+    let pct = |v: &str| format!("{:.2}", 100.0 * v.parse::<f64>().unwrap());
+    let r = row(&out, &["15"]);
+    assert_eq!(
+        [pct(combined[2]), pct(combined[3]), pct(combined[4])],
+        [r[0].clone(), r[1].clone(), r[2].clone()]
+    );
+    assert_eq!(combined[5], r[3]);
     // The hold changes the score, so the two rows are two points.
     assert_ne!(row(&out, &["0"]), row(&out, &["15"]));
 }
