@@ -306,12 +306,26 @@ pub fn run(a: TuneArgs) -> Result<()> {
         (pts.len() * seqs.len()) as u64,
         "{bar:30} {pos}/{len} sequences tracked and scored {msg}",
     );
+    // The training sequences as read under the settings reading depends on (score scale and
+    // camera motion), so that points which leave those alone share one reading.
+    let mut read: Vec<(String, std::sync::Arc<Vec<SeqData>>)> = Vec::new();
     // Per point: the metrics of every sequence, in order.
     let scores: Vec<Vec<Metrics>> = pts
         .iter()
         .map(|p| {
-            let data: Option<Vec<SeqData>> = match &p.train {
-                Some(cfg) => Some(load_seqs(seqs.clone(), &a.det, cfg, false)?),
+            let data = match &p.train {
+                Some(cfg) => {
+                    let key = format!("{:?} {:?} {:?}", cfg.score_norm, cfg.rank_floor, cfg.motion);
+                    match read.iter().find(|(k, _)| *k == key) {
+                        Some((_, d)) => Some(d.clone()),
+                        None => {
+                            let d =
+                                std::sync::Arc::new(load_seqs(seqs.clone(), &a.det, cfg, false)?);
+                            read.push((key, d.clone()));
+                            Some(d)
+                        }
+                    }
+                }
                 None => None,
             };
             let shared = match &data {
@@ -374,7 +388,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
     bar.finish_and_clear();
     let best = best_point(&scores, a.rank);
     match a.format {
-        Format::Table => print!("{}", report(&a, &axes, &pts, &seqs, &scores)),
+        Format::Table => print!("{}", report(&a, &axes, &pts, &seqs, &scores, best)),
         Format::Csv => {
             print!("{}", csv(&axes, &pts, &seqs, &scores));
             eprintln!("best by {}: {}", a.rank.metric(), pts[best].label());
@@ -411,6 +425,7 @@ fn report(
     pts: &[Point],
     seqs: &[SeqDir],
     scores: &[Vec<Metrics>],
+    best: usize,
 ) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
@@ -477,7 +492,7 @@ fn report(
             row(&mut out, None, p, &all);
         }
     }
-    let b = best_point(scores, a.rank);
+    let b = best;
     let m = Metrics::combine(&scores[b]);
     let _ = writeln!(
         out,
