@@ -3,12 +3,15 @@
 //! afresh on the other sequences for each held-out one, as `tnt train --arch linear` fits it.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use rayon::prelude::*;
-use tnt_mot::{EvalOptions, FrameSel, Metrics, Numbering, SeqDir, Value};
+use tnt_mot::{EvalOptions, FrameSel, GtSeq, Metrics, Numbering, SeqDir, Value};
 use tnt_track::config::CostKind;
+use tnt_track::cost::EdgeScorer;
+use tnt_track::linear::LinearCost;
 use tnt_track::TrackerConfig;
 
 use crate::cmd_train::{fit_linear, load_seqs, LinearFit, SeqData};
@@ -296,95 +299,63 @@ pub fn run(a: TuneArgs) -> Result<()> {
         link_prior: a.link_prior,
         jitter_power,
     };
-    let camera_cache = crate::camera::cache_dir(false);
-    let opts = EvalOptions {
-        benchmark: None,
-        frames: a.frames,
-        numbering: Numbering::Original,
-    };
     let bar = crate::report::progress(
         (pts.len() * seqs.len()) as u64,
         "{bar:30} {pos}/{len} sequences tracked and scored {msg}",
     );
     // The training sequences as read under the settings reading depends on (score scale and
     // camera motion), so that points which leave those alone share one reading.
-    let mut read: Vec<(String, std::sync::Arc<Vec<SeqData>>)> = Vec::new();
+    let mut read: Vec<(String, Arc<Vec<SeqData>>)> = Vec::new();
     // Per point: the metrics of every sequence, in order.
-    let scores: Vec<Vec<Metrics>> = pts
-        .iter()
-        .map(|p| {
-            let data = match &p.train {
-                Some(cfg) => {
-                    let key = format!("{:?} {:?} {:?}", cfg.score_norm, cfg.rank_floor, cfg.motion);
-                    match read.iter().find(|(k, _)| *k == key) {
-                        Some((_, d)) => Some(d.clone()),
-                        None => {
-                            let d =
-                                std::sync::Arc::new(load_seqs(seqs.clone(), &a.det, cfg, false)?);
-                            read.push((key, d.clone()));
-                            Some(d)
-                        }
+    let mut scores: Vec<Vec<Metrics>> = Vec::with_capacity(pts.len());
+    for p in &pts {
+        let models = match &p.train {
+            Some(cfg) => {
+                let key = format!("{:?} {:?} {:?}", cfg.score_norm, cfg.rank_floor, cfg.motion);
+                let data = match read.iter().find(|(k, _)| *k == key) {
+                    Some((_, d)) => d.clone(),
+                    None => {
+                        let d = Arc::new(load_seqs(seqs.clone(), &a.det, cfg, false)?);
+                        read.push((key, d.clone()));
+                        d
                     }
-                }
-                None => None,
-            };
-            let shared = match &data {
-                None => Some(crate::cmd_track::scorer(
-                    &p.track,
-                    a.model.as_deref(),
-                    a.preset,
-                )?),
-                Some(_) => None,
-            };
-            let per_seq = (0..seqs.len())
-                .into_par_iter()
-                .map(|k| {
-                    let fold;
-                    let scorer: &dyn tnt_track::cost::EdgeScorer = match (&data, &shared) {
-                        (Some(d), _) => {
-                            let others: Vec<&SeqData> = d
-                                .iter()
-                                .enumerate()
-                                .filter(|&(j, _)| j != k)
-                                .map(|(_, s)| s)
-                                .collect();
-                            let cfg = p.train.as_ref().expect("refit points have train settings");
-                            let model = fit_linear(&others, cfg, &fit).with_context(|| {
-                                format!("fitting the edge model without {}", seqs[k].name())
-                            })?;
-                            fold = tnt_track::linear::LinearCost {
-                                model,
-                                cfg: p.track.clone(),
-                            };
-                            &fold
-                        }
-                        (None, Some(s)) => s.as_ref(),
-                        (None, None) => unreachable!("a point without refit has a scorer"),
-                    };
-                    let out = crate::cmd_track::track_sequence(
-                        &seqs[k],
-                        &a.det,
-                        a.frames,
-                        &p.track,
-                        scorer,
-                        None,
-                        camera_cache.as_deref(),
-                    )?;
-                    let len = seqs[k].info.seq_length;
-                    let (first, last) = a.frames.resolve(len)?;
-                    // Scored as `tnt eval` scores the file `tnt track` writes: sorted, 3 decimals.
-                    let name = Path::new(seqs[k].name());
-                    let text = tnt_mot::records::format_tracks(&out.records);
-                    let records = tnt_mot::records::parse_tracks(text.as_bytes(), name, Some(len))?;
-                    let r =
-                        tnt_mot::eval::eval_records(&gts[k], &records, name, &opts, first, last)?;
-                    bar.inc(1);
-                    Ok(r.metrics)
-                })
-                .collect::<Result<Vec<Metrics>>>()?;
-            Ok(per_seq)
-        })
-        .collect::<Result<_>>()?;
+                };
+                Models::Refit(data, cfg)
+            }
+            None => Models::Shared(crate::cmd_track::scorer(
+                &p.track,
+                a.model.as_deref(),
+                a.preset,
+            )?),
+        };
+        let per_seq = (0..seqs.len())
+            .into_par_iter()
+            .map(|k| {
+                let fold;
+                let scorer: &dyn EdgeScorer = match &models {
+                    Models::Shared(s) => s.as_ref(),
+                    Models::Refit(data, cfg) => {
+                        let others: Vec<&SeqData> = (0..data.len())
+                            .filter(|&j| j != k)
+                            .map(|j| &data[j])
+                            .collect();
+                        let model = fit_linear(&others, cfg, &fit).with_context(|| {
+                            format!("fitting the edge model without {}", seqs[k].name())
+                        })?;
+                        fold = LinearCost {
+                            model,
+                            cfg: p.track.clone(),
+                        };
+                        &fold
+                    }
+                };
+                let m = score_sequence(&seqs[k], &gts[k], &a.det, a.frames, &p.track, scorer)?;
+                bar.inc(1);
+                Ok(m)
+            })
+            .collect::<Result<Vec<Metrics>>>()?;
+        scores.push(per_seq);
+    }
     bar.finish_and_clear();
     let best = best_point(&scores, a.rank);
     match a.format {
@@ -401,6 +372,39 @@ pub fn run(a: TuneArgs) -> Result<()> {
         eprintln!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// Where a point's edge costs come from: one scorer for every sequence, or a linear model fitted
+/// per held-out sequence on the others (read with these training settings).
+enum Models<'a> {
+    Shared(Box<dyn EdgeScorer>),
+    Refit(Arc<Vec<SeqData>>, &'a TrackerConfig),
+}
+
+/// Tracks `seq`'s `frames` with `cfg` and `scorer` (location only) and scores the result against
+/// `gt` as `tnt eval` scores the file `tnt track` writes (sorted, 3 decimals).
+fn score_sequence(
+    seq: &SeqDir,
+    gt: &GtSeq,
+    det: &Path,
+    frames: FrameSel,
+    cfg: &TrackerConfig,
+    scorer: &dyn EdgeScorer,
+) -> Result<Metrics> {
+    let cache = crate::camera::cache_dir(false);
+    let out =
+        crate::cmd_track::track_sequence(seq, det, frames, cfg, scorer, None, cache.as_deref())?;
+    let len = seq.info.seq_length;
+    let (first, last) = frames.resolve(len)?;
+    let name = Path::new(seq.name());
+    let text = tnt_mot::records::format_tracks(&out.records);
+    let records = tnt_mot::records::parse_tracks(text.as_bytes(), name, Some(len))?;
+    let opts = EvalOptions {
+        benchmark: None,
+        frames,
+        numbering: Numbering::Original,
+    };
+    Ok(tnt_mot::eval::eval_records(gt, &records, name, &opts, first, last)?.metrics)
 }
 
 /// The index of the point with the highest combined `rank` metric (the first on a tie).
@@ -436,10 +440,12 @@ fn report(
     };
     let _ = writeln!(
         out,
-        "tnt tune: {} sequences, {}, {how}; {} points, preset {}",
+        "tnt tune: {} sequence{}, {}, {how}; {} point{}, preset {}",
         seqs.len(),
+        if seqs.len() == 1 { "" } else { "s" },
         a.frames,
         pts.len(),
+        if pts.len() == 1 { "" } else { "s" },
         a.preset.name()
     );
     let widths: Vec<usize> = axes
