@@ -357,11 +357,15 @@ pub fn run(a: TuneArgs) -> Result<()> {
         scores.push(per_seq);
     }
     bar.finish_and_clear();
-    let best = best_point(&scores, a.rank);
+    let combined: Vec<Metrics> = scores.iter().map(|s| Metrics::combine(s)).collect();
+    let best = best_point(&combined, a.rank);
     match a.format {
-        Format::Table => print!("{}", report(&a, &axes, &pts, &seqs, &scores, best)),
+        Format::Table => print!(
+            "{}",
+            report(&a, &axes, &pts, &seqs, &scores, &combined, best)
+        ),
         Format::Csv => {
-            print!("{}", csv(&axes, &pts, &seqs, &scores));
+            print!("{}", csv(&axes, &pts, &seqs, &scores, &combined));
             eprintln!("best by {}: {}", a.rank.metric(), pts[best].label());
         }
     }
@@ -407,18 +411,10 @@ fn score_sequence(
     Ok(tnt_mot::eval::eval_records(gt, &records, name, &opts, first, last)?.metrics)
 }
 
-/// The index of the point with the highest combined `rank` metric (the first on a tie).
-fn best_point(scores: &[Vec<Metrics>], rank: Rank) -> usize {
-    let combined: Vec<f64> = scores
-        .iter()
-        .map(|s| value(&Metrics::combine(s), rank.metric()))
-        .collect();
-    (0..combined.len())
-        .fold(None::<usize>, |b, k| match b {
-            Some(j) if combined[j] >= combined[k] => Some(j),
-            _ => Some(k),
-        })
-        .unwrap_or(0)
+/// The index of the point whose `combined` metrics score highest on `rank` (the first on a tie).
+fn best_point(combined: &[Metrics], rank: Rank) -> usize {
+    let score = |k: usize| value(&combined[k], rank.metric());
+    (1..combined.len()).fold(0, |b, k| if score(k) > score(b) { k } else { b })
 }
 
 /// The table of points: one column per axis, then HOTA, IDF1, MOTA and IDSW of all sequences
@@ -429,6 +425,7 @@ fn report(
     pts: &[Point],
     seqs: &[SeqDir],
     scores: &[Vec<Metrics>],
+    combined: &[Metrics],
     best: usize,
 ) -> String {
     use std::fmt::Write as _;
@@ -487,34 +484,38 @@ fn report(
             value(m, "IDSW")
         );
     };
-    for (p, s) in pts.iter().zip(scores) {
-        let all = Metrics::combine(s);
+    for ((p, s), all) in pts.iter().zip(scores).zip(combined) {
         if a.per_seq {
             for (seq, m) in seqs.iter().zip(s) {
                 row(&mut out, Some(seq.name()), p, m);
             }
-            row(&mut out, Some("COMBINED"), p, &all);
+            row(&mut out, Some("COMBINED"), p, all);
         } else {
-            row(&mut out, None, p, &all);
+            row(&mut out, None, p, all);
         }
     }
-    let b = best;
-    let m = Metrics::combine(&scores[b]);
+    let m = &combined[best];
     let _ = writeln!(
         out,
         "best by {}: {} ({:.2} / {:.2} / {:.2} HOTA / IDF1 / MOTA)",
         a.rank.metric(),
-        pts[b].label(),
-        value(&m, "HOTA"),
-        value(&m, "IDF1"),
-        value(&m, "MOTA")
+        pts[best].label(),
+        value(m, "HOTA"),
+        value(m, "IDF1"),
+        value(m, "MOTA")
     );
     out
 }
 
 /// The points as CSV: `seq`, one column per axis, HOTA, IDF1, MOTA (fractions) and IDSW; every
 /// sequence's row, then the point's `COMBINED` row.
-fn csv(axes: &[Axis], pts: &[Point], seqs: &[SeqDir], scores: &[Vec<Metrics>]) -> String {
+fn csv(
+    axes: &[Axis],
+    pts: &[Point],
+    seqs: &[SeqDir],
+    scores: &[Vec<Metrics>],
+    combined: &[Metrics],
+) -> String {
     use std::fmt::Write as _;
     let cell = |v: &str| {
         if v.contains([',', '"', '\n']) {
@@ -528,13 +529,12 @@ fn csv(axes: &[Axis], pts: &[Point], seqs: &[SeqDir], scores: &[Vec<Metrics>]) -
         let _ = write!(out, ",{}", cell(k));
     }
     out.push_str(",HOTA,IDF1,MOTA,IDSW\n");
-    for (p, s) in pts.iter().zip(scores) {
-        let all = Metrics::combine(s);
+    for ((p, s), all) in pts.iter().zip(scores).zip(combined) {
         let names = seqs
             .iter()
             .map(|q| q.name())
             .chain(std::iter::once("COMBINED"));
-        for (name, m) in names.zip(s.iter().chain(std::iter::once(&all))) {
+        for (name, m) in names.zip(s.iter().chain(std::iter::once(all))) {
             out.push_str(&cell(name));
             for (_, v) in &p.values {
                 let _ = write!(out, ",{}", cell(v));
