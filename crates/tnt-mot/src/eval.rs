@@ -33,6 +33,9 @@ pub struct EvalOptions {
     pub frames: FrameSel,
     /// Tracker frame numbering.
     pub numbering: Numbering,
+    /// Also score the selection cut into consecutive blocks of this many frames, each on its own
+    /// ([`block_ranges`]; [`SeqResult::blocks`], for the [`crate::bootstrap`] intervals).
+    pub block_frames: Option<u32>,
 }
 
 /// Ground truth of one sequence, loaded once and shared by every tracker scored on it.
@@ -75,6 +78,8 @@ pub struct SeqResult {
     pub metrics: Metrics,
     /// The numbering that was used for the tracker file.
     pub numbering: Numbering,
+    /// With [`EvalOptions::block_frames`], the metrics of each block, in frame order (else empty).
+    pub blocks: Vec<Metrics>,
 }
 
 /// The result of one tracker over a set of sequences.
@@ -137,18 +142,58 @@ pub fn eval_records(
 ) -> Result<SeqResult> {
     let (g, trk, numbering) = select(gt, tracks, tracker_file, opts, first, last)?;
     let n = last - first + 1;
-    let data =
-        preprocess(&g, &trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
-            MotError::Invalid(m) => {
-                MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display()))
-            }
-            e => e,
-        })?;
+    let score = |g: &[GtRecord], trk: &[TrackRecord], n: u32| -> Result<Metrics> {
+        let data =
+            preprocess(g, trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
+                MotError::Invalid(m) => {
+                    MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display()))
+                }
+                e => e,
+            })?;
+        Ok(Metrics::eval(&data))
+    };
+    let metrics = score(&g, &trk, n)?;
+    let blocks = match opts.block_frames {
+        Some(k) => block_ranges(n, k)
+            .into_iter()
+            .map(|(b0, b1)| {
+                let gb = crate::records::gt_window(&g, b0, b1);
+                let tb: Vec<TrackRecord> = trk
+                    .iter()
+                    .filter(|r| r.frame >= b0 && r.frame <= b1)
+                    .map(|r| TrackRecord {
+                        frame: r.frame - (b0 - 1),
+                        ..*r
+                    })
+                    .collect();
+                score(&gb, &tb, b1 - b0 + 1)
+            })
+            .collect::<Result<Vec<_>>>()?,
+        None => Vec::new(),
+    };
     Ok(SeqResult {
         name: gt.seq.name().to_string(),
-        metrics: Metrics::eval(&data),
+        metrics,
         numbering,
+        blocks,
     })
+}
+
+/// Frames `1..=n` cut into consecutive blocks `(first, last)` of `k` frames (`k` >= 1); a last
+/// block shorter than half of `k` joins the one before it, so no block is a sliver.
+pub fn block_ranges(n: u32, k: u32) -> Vec<(u32, u32)> {
+    let k = k.max(1);
+    let mut out: Vec<(u32, u32)> = Vec::new();
+    let mut b0 = 1;
+    while b0 <= n {
+        let b1 = (b0 + k - 1).min(n);
+        match out.last_mut() {
+            Some(prev) if (b1 - b0 + 1) * 2 < k => prev.1 = b1,
+            _ => out.push((b0, b1)),
+        }
+        b0 = b1 + 1;
+    }
+    out
 }
 
 /// The ground truth and tracker records of frames `first..=last`, both renumbered from 1, and the

@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod benchmark;
+pub mod bootstrap;
 pub mod error;
 pub mod eval;
 pub mod metrics;

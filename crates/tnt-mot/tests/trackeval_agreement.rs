@@ -94,6 +94,7 @@ fn matches_trackeval_on_real_trackers() {
                     benchmark: Some(*bench),
                     frames: sel,
                     numbering: Numbering::Original,
+                    block_frames: None,
                 };
                 let mut all = Vec::new();
                 for (g, t) in gts.iter().zip(&tracks) {

@@ -66,6 +66,11 @@ impl Metrics {
 
     /// Combines sequences exactly as TrackEval's `combine_sequences` does.
     pub fn combine(all: &[Metrics]) -> Metrics {
+        Metrics::combine_refs(&all.iter().collect::<Vec<_>>())
+    }
+
+    /// [`Metrics::combine`] over borrowed metrics (a resample's blocks, without copying them).
+    pub fn combine_refs(all: &[&Metrics]) -> Metrics {
         Metrics {
             hota: Hota::combine(all.iter().map(|m| &m.hota)),
             clear: Clear::combine(all.iter().map(|m| &m.clear)),
