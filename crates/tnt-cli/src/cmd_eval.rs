@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use tnt_mot::{Benchmark, EvalOptions, FrameSel, Numbering};
 
+use crate::intervals::{BlockArgs, Intervals};
 use crate::report::{self, Format};
 
 /// Arguments of `tnt eval`.
@@ -69,6 +70,14 @@ pub struct EvalArgs {
     /// Write the output to this file (atomically) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also give intervals for HOTA, IDF1 and MOTA, and with several trackers for each one's
+    /// difference from the first, from this many resamples of blocks of frames redrawn within
+    /// each sequence (a paired block bootstrap; table and JSON output).
+    #[arg(long, value_name = "RESAMPLES", value_parser = crate::at_least::<usize>(1))]
+    pub bootstrap: Option<usize>,
+    /// The bootstrap's blocks, coverage and seed.
+    #[command(flatten)]
+    pub blocks: BlockArgs,
 }
 
 /// Which tool's evaluation rules `tnt eval` follows.
@@ -151,7 +160,16 @@ pub fn run(a: EvalArgs) -> Result<()> {
             NumberingArg::Original => Numbering::Original,
             NumberingArg::FromOne => Numbering::FromOne,
         },
+        block_frames: a.bootstrap.map(|_| a.blocks.block_frames),
     };
+    if a.bootstrap.is_none() && !a.blocks.is_default() {
+        bail!("--block-frames, --level and --bootstrap-seed belong to --bootstrap");
+    }
+    if a.bootstrap.is_some()
+        && (a.protocol == Protocol::Motmetrics || matches!(a.format, Format::Csv))
+    {
+        bail!("--bootstrap belongs to the TrackEval protocol, with --format table or json");
+    }
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 {
         report::progress(jobs, "{bar:30} {pos}/{len} sequences scored")
@@ -183,9 +201,32 @@ pub fn run(a: EvalArgs) -> Result<()> {
             }
         }
     }
+    let intervals = match a.bootstrap {
+        Some(n) => {
+            let blocks: Vec<Vec<Vec<tnt_mot::Metrics>>> = results
+                .iter()
+                .map(|r| r.sequences.iter().map(|s| s.blocks.clone()).collect())
+                .collect();
+            let combined: Vec<&tnt_mot::Metrics> = results.iter().map(|r| &r.combined).collect();
+            Some(Intervals::draw(&blocks, &combined, n, &a.blocks)?)
+        }
+        None => None,
+    };
+    let names: Vec<String> = results.iter().map(|r| r.tracker.clone()).collect();
     let text = match a.format {
-        Format::Table => report::to_table(&results),
-        Format::Json => report::to_json(&results, a.per_alpha),
+        Format::Table => {
+            let mut t = report::to_table(&results);
+            if let Some(i) = &intervals {
+                t.push('\n');
+                t.push_str(&i.table("tracker", &names));
+            }
+            t
+        }
+        Format::Json => report::to_json(
+            &results,
+            a.per_alpha,
+            intervals.as_ref().map(|i| i.json(&names)),
+        ),
         Format::Csv => report::to_csv(&results, a.per_alpha),
     };
     if let Some(p) = &a.plot {

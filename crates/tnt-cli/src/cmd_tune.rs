@@ -15,6 +15,7 @@ use tnt_track::linear::LinearCost;
 use tnt_track::TrackerConfig;
 
 use crate::cmd_train::{fit_linear, load_seqs, LinearFit, SeqData};
+use crate::intervals::{BlockArgs, Intervals};
 use crate::settings::{self, Preset};
 
 /// Arguments of `tnt tune`.
@@ -104,6 +105,14 @@ pub struct TuneArgs {
     /// `tnt track --config` (written atomically).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also give intervals for every point's HOTA, IDF1 and MOTA, and for its difference from the
+    /// first point, from this many resamples of blocks of frames redrawn within each sequence (a
+    /// paired block bootstrap, as `tnt eval --bootstrap`; table output).
+    #[arg(long, value_name = "RESAMPLES", value_parser = crate::at_least::<usize>(1))]
+    pub ci: Option<usize>,
+    /// The intervals' blocks, coverage and seed.
+    #[command(flatten)]
+    pub blocks: BlockArgs,
 }
 
 /// How `tnt tune` prints its points.
@@ -268,6 +277,12 @@ pub fn run(a: TuneArgs) -> Result<()> {
              to --refit"
         );
     }
+    if a.ci.is_none() && !a.blocks.is_default() {
+        bail!("--block-frames, --level and --bootstrap-seed belong to --ci");
+    }
+    if a.ci.is_some() && a.format == Format::Csv {
+        bail!("--ci prints its intervals with --format table");
+    }
     if a.refit && a.model.is_some() {
         bail!("--model gives every point one edge model; --refit fits one per fold instead");
     }
@@ -306,8 +321,10 @@ pub fn run(a: TuneArgs) -> Result<()> {
     // The training sequences as read under the settings reading depends on (score scale and
     // camera motion), so that points which leave those alone share one reading.
     let mut read: Vec<(String, Arc<Vec<SeqData>>)> = Vec::new();
-    // Per point: the metrics of every sequence, in order.
+    // Per point: the metrics of every sequence, in order, and with --ci its blocks' metrics.
     let mut scores: Vec<Vec<Metrics>> = Vec::with_capacity(pts.len());
+    let mut blocks: Vec<Vec<Vec<Metrics>>> = Vec::with_capacity(pts.len());
+    let block_frames = a.ci.map(|_| a.blocks.block_frames);
     for p in &pts {
         let models = match &p.train {
             Some(cfg) => {
@@ -349,21 +366,38 @@ pub fn run(a: TuneArgs) -> Result<()> {
                         &fold
                     }
                 };
-                let m = score_sequence(&seqs[k], &gts[k], &a.det, a.frames, &p.track, scorer)?;
+                let r = score_sequence(
+                    &seqs[k],
+                    &gts[k],
+                    &a.det,
+                    a.frames,
+                    block_frames,
+                    &p.track,
+                    scorer,
+                )?;
                 bar.inc(1);
-                Ok(m)
+                Ok(r)
             })
-            .collect::<Result<Vec<Metrics>>>()?;
-        scores.push(per_seq);
+            .collect::<Result<Vec<tnt_mot::SeqResult>>>()?;
+        blocks.push(per_seq.iter().map(|r| r.blocks.clone()).collect());
+        scores.push(per_seq.into_iter().map(|r| r.metrics).collect());
     }
     bar.finish_and_clear();
     let combined: Vec<Metrics> = scores.iter().map(|s| Metrics::combine(s)).collect();
     let best = best_point(&combined, a.rank);
     match a.format {
-        Format::Table => print!(
-            "{}",
-            report(&a, &axes, &pts, &seqs, &scores, &combined, best)
-        ),
+        Format::Table => {
+            print!(
+                "{}",
+                report(&a, &axes, &pts, &seqs, &scores, &combined, best)
+            );
+            if let Some(n) = a.ci {
+                let refs: Vec<&Metrics> = combined.iter().collect();
+                let iv = Intervals::draw(&blocks, &refs, n, &a.blocks)?;
+                let names: Vec<String> = pts.iter().map(Point::label).collect();
+                print!("{}", iv.table("point", &names));
+            }
+        }
         Format::Csv => {
             print!("{}", csv(&axes, &pts, &seqs, &scores, &combined));
             eprintln!("best by {}: {}", a.rank.metric(), pts[best].label());
@@ -386,15 +420,17 @@ enum Models<'a> {
 }
 
 /// Tracks `seq`'s `frames` with `cfg` and `scorer` (location only) and scores the result against
-/// `gt` as `tnt eval` scores the file `tnt track` writes (sorted, 3 decimals).
+/// `gt` as `tnt eval` scores the file `tnt track` writes (sorted, 3 decimals), and with
+/// `block_frames` its blocks too.
 fn score_sequence(
     seq: &SeqDir,
     gt: &GtSeq,
     det: &Path,
     frames: FrameSel,
+    block_frames: Option<u32>,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
-) -> Result<Metrics> {
+) -> Result<tnt_mot::SeqResult> {
     let cache = crate::camera::cache_dir(false);
     let out =
         crate::cmd_track::track_sequence(seq, det, frames, cfg, scorer, None, cache.as_deref())?;
@@ -407,8 +443,11 @@ fn score_sequence(
         benchmark: None,
         frames,
         numbering: Numbering::Original,
+        block_frames,
     };
-    Ok(tnt_mot::eval::eval_records(gt, &records, name, &opts, first, last)?.metrics)
+    Ok(tnt_mot::eval::eval_records(
+        gt, &records, name, &opts, first, last,
+    )?)
 }
 
 /// The index of the point whose `combined` metrics score highest on `rank` (the first on a tie).

@@ -15,6 +15,7 @@ mod cmd_track;
 mod cmd_train;
 mod cmd_tune;
 mod device;
+mod intervals;
 mod nn;
 mod plot;
 mod report;

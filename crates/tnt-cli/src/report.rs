@@ -90,8 +90,9 @@ fn tracker_json(r: &TrackerResult, per_alpha: bool) -> Json {
 }
 
 /// JSON for one tracker, or `{"trackers": {NAME: ...}}` for several.
-pub fn to_json(results: &[TrackerResult], per_alpha: bool) -> String {
-    let v = if results.len() == 1 {
+/// `bootstrap`, when given, is added under that key at the top level.
+pub fn to_json(results: &[TrackerResult], per_alpha: bool, bootstrap: Option<Json>) -> String {
+    let mut v = if results.len() == 1 {
         tracker_json(&results[0], per_alpha)
     } else {
         let mut t = Map::new();
@@ -100,6 +101,9 @@ pub fn to_json(results: &[TrackerResult], per_alpha: bool) -> String {
         }
         json!({ "trackers": Json::Object(t) })
     };
+    if let (Some(b), Some(o)) = (bootstrap, v.as_object_mut()) {
+        o.insert("bootstrap".into(), b);
+    }
     let mut s = serde_json::to_string_pretty(&v).unwrap_or_default();
     s.push('\n');
     s

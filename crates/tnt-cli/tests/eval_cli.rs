@@ -380,3 +380,70 @@ fn the_motmetrics_table_is_the_one_eval_motchallenge_prints() {
         }
     }
 }
+
+#[test]
+fn bootstrap_intervals_are_paired_in_json_and_table() {
+    let seq = shared().join("MOT15/train/PETS09-S2L1");
+    let dir = tempfile::tempdir().unwrap();
+    let sort = fixture_tracker("sort", "PETS09-S2L1");
+    let a = tracker_dir(dir.path(), "a", "PETS09-S2L1", &sort);
+    let b = tracker_dir(dir.path(), "b", "PETS09-S2L1", &sort);
+    let byte = tracker_dir(
+        dir.path(),
+        "byte",
+        "PETS09-S2L1",
+        fixture_tracker("bytetrack", "PETS09-S2L1"),
+    );
+    let run = |format: &str| {
+        let mut c = eval(&seq, &a);
+        c.arg("--tracker").arg(&b).arg("--tracker").arg(&byte);
+        c.args([
+            "--bootstrap",
+            "300",
+            "--block-frames",
+            "80",
+            "--format",
+            format,
+        ]);
+        c
+    };
+    let j = json_output(&mut run("json"));
+    let bs = &j["bootstrap"];
+    assert_eq!(bs["resamples"], 300);
+    assert_eq!(bs["block_frames"], 80);
+    assert_eq!(bs["blocks"], 10, "795 frames in blocks of 80: {bs}");
+    assert_eq!(bs["reference"], "a");
+    for m in ["HOTA", "IDF1", "MOTA"] {
+        let (ta, tb, tc) = (
+            &bs["trackers"]["a"][m],
+            &bs["trackers"]["b"][m],
+            &bs["trackers"]["byte"][m],
+        );
+        assert_eq!(ta["value"], j["trackers"]["a"]["combined"][m], "{m}");
+        let f = |v: &Value, k: &str| v[k].as_f64().unwrap();
+        assert!(
+            f(ta, "lo") < f(ta, "value") && f(ta, "value") < f(ta, "hi"),
+            "{m}: {ta}"
+        );
+        // The same result twice differs by exactly zero in every resample.
+        assert_eq!((f(tb, "diff_lo"), f(tb, "diff_hi")), (0.0, 0.0), "{m}");
+        let d = f(tc, "value") - f(ta, "value");
+        assert!((f(tc, "diff") - d).abs() < 1e-12, "{m}");
+        assert!(f(tc, "diff_lo") <= d && d <= f(tc, "diff_hi"), "{m}: {tc}");
+    }
+    let t = String::from_utf8(run("table").assert().success().get_output().stdout.clone()).unwrap();
+    assert!(
+        t.contains("bootstrap: 300 resamples of 80-frame blocks"),
+        "{t}"
+    );
+    assert!(t.contains("difference from a (share of resamples"), "{t}");
+    let e = |args: &[&str]| {
+        let out = eval(&seq, &a).args(args).assert().failure();
+        String::from_utf8_lossy(&out.get_output().stderr).into_owned()
+    };
+    assert!(e(&["--block-frames", "50"]).contains("belong to --bootstrap"));
+    assert!(e(&["--bootstrap", "10", "--format", "csv"]).contains("--format table or json"));
+    assert!(e(&["--bootstrap", "10", "--protocol", "motmetrics"]).contains("TrackEval protocol"));
+    assert!(e(&["--bootstrap", "0"]).contains(">= 1"));
+    assert!(e(&["--bootstrap", "10", "--level", "1"]).contains("(0, 1)"));
+}

@@ -196,3 +196,61 @@ fn bad_grids_and_options_are_refused_with_what_is_wrong() {
         assert!(e.contains(says), "{args:?}: {e}");
     }
 }
+
+#[test]
+fn intervals_name_their_draws_and_differences_are_taken_from_the_first_point() {
+    let root = shared().join("MOT17/train");
+    // MOT17-02 has a static camera, where `hold` acts.
+    let seqs = ["--seqs", "MOT17-02-FRCNN,MOT17-09-FRCNN"];
+    let tune = || {
+        let mut c = tnt();
+        c.arg("tune").arg(&root).args(seqs);
+        c
+    };
+    let out = success_stdout(tune().args(["--grid", "hold=0,15", "--ci", "200"]));
+    assert!(
+        out.contains(
+            "bootstrap: 200 resamples of 100-frame blocks redrawn within each of 2 sequences"
+        ),
+        "{out}"
+    );
+    // The table's HOTA of a point, and the cells of the interval rows (`hold = V  cells...`).
+    let hota = |v: &str| -> f64 {
+        let l = out
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(v))
+            .unwrap();
+        l.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    let rows: Vec<Vec<&str>> = out
+        .lines()
+        .filter(|l| l.starts_with("hold = "))
+        .map(|l| l.split_whitespace().skip(3).collect())
+        .collect();
+    assert_eq!(rows.len(), 3, "two values, one difference: {out}");
+    let num = |c: &str| -> f64 { c.trim_matches(|c| "[],()%".contains(c)).parse().unwrap() };
+    for (row, v) in rows.iter().zip(["0", "15"]) {
+        assert!((num(row[0]) - hota(v)).abs() < 0.006, "{out}");
+        assert!(
+            num(row[1]) <= num(row[0]) && num(row[0]) <= num(row[2]),
+            "{out}"
+        );
+    }
+    let d = &rows[2];
+    assert!(
+        (num(d[0]) - (hota("15") - hota("0"))).abs() < 0.011,
+        "{out}"
+    );
+    assert!(
+        num(d[0]) > 0.0 && num(d[1]) <= num(d[0]) && num(d[0]) <= num(d[2]),
+        "{out}"
+    );
+    for (args, says) in [
+        (vec!["--ci", "10", "--format", "csv"], "--format table"),
+        (vec!["--level", "0.9"], "belong to --ci"),
+        (vec!["--ci", "10", "--level", "1.5"], "(0, 1)"),
+    ] {
+        let e = failure_stderr(tune().args(["--grid", "hold=0"]).args(&args));
+        assert!(e.contains(says), "{args:?}: {e}");
+    }
+}

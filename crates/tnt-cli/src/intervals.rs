@@ -1,0 +1,240 @@
+//! Bootstrap intervals for `tnt eval --bootstrap` and `tnt tune --ci`: the metrics they cover, how
+//! they are drawn from scored blocks ([`tnt_mot::bootstrap`]), and how they are printed.
+
+use std::fmt::Write as _;
+
+use anyhow::{bail, Result};
+use clap::Args;
+use serde_json::{json, Map, Value as Json};
+use tnt_mot::bootstrap::{paired, BootstrapOptions, Interval, MetricFn, Spread};
+use tnt_mot::Metrics;
+
+/// The bootstrap's options, shared by `tnt eval` and `tnt tune`.
+#[derive(Args, Debug, Clone)]
+pub struct BlockArgs {
+    /// Length of the blocks the frames are cut into for the intervals, in frames (each block is
+    /// scored on its own, so identities are cut at its borders).
+    #[arg(long, default_value_t = 100, value_parser = crate::at_least::<u32>(1))]
+    pub block_frames: u32,
+    /// Coverage of the intervals, in (0, 1).
+    #[arg(long, default_value_t = 0.95, value_parser = level)]
+    pub level: f64,
+    /// Seed of the bootstrap's draws.
+    #[arg(long = "bootstrap-seed", default_value_t = 0)]
+    pub seed: u64,
+}
+
+impl BlockArgs {
+    /// Whether every option has its default (so that they can be refused without a bootstrap).
+    pub fn is_default(&self) -> bool {
+        self.block_frames == 100 && self.level == 0.95 && self.seed == 0
+    }
+}
+
+fn level(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| *v > 0.0 && *v < 1.0)
+        .ok_or_else(|| "expected a number in (0, 1), e.g. 0.95".into())
+}
+
+/// The metrics given intervals: name and value (a fraction).
+pub const METRICS: [(&str, MetricFn); 3] = [("HOTA", hota), ("IDF1", idf1), ("MOTA", mota)];
+
+fn hota(m: &Metrics) -> f64 {
+    tnt_mot::metrics::mean(&m.hota.hota)
+}
+
+fn idf1(m: &Metrics) -> f64 {
+    m.identity.idf1
+}
+
+fn mota(m: &Metrics) -> f64 {
+    m.clear.mota
+}
+
+/// Intervals for each of `combined`'s trackers (the first is the reference of the differences),
+/// from `blocks[t][s]`, tracker `t`'s block metrics of sequence `s`.
+pub struct Intervals {
+    /// The whole-selection value of each metric, per tracker.
+    pub points: Vec<Vec<f64>>,
+    /// The intervals, per tracker.
+    pub spreads: Vec<Spread>,
+    /// Blocks per resample (all sequences).
+    pub blocks: usize,
+    /// Sequences the blocks were redrawn within.
+    pub sequences: usize,
+    /// Sequences that are a single block.
+    pub single: usize,
+    /// How they were drawn.
+    pub opts: BootstrapOptions,
+    /// Block length in frames.
+    pub block_frames: u32,
+}
+
+impl Intervals {
+    /// Draws `resamples` resamples of `blocks` (see [`tnt_mot::bootstrap::paired`]).
+    pub fn draw(
+        blocks: &[Vec<Vec<Metrics>>],
+        combined: &[&Metrics],
+        resamples: usize,
+        a: &BlockArgs,
+    ) -> Result<Intervals> {
+        let points: Vec<Vec<f64>> = combined
+            .iter()
+            .map(|m| METRICS.iter().map(|(_, f)| f(m)).collect())
+            .collect();
+        let fns: Vec<MetricFn> = METRICS.iter().map(|(_, f)| *f).collect();
+        let opts = BootstrapOptions {
+            resamples,
+            seed: a.seed,
+            level: a.level,
+        };
+        if blocks.iter().any(|t| t.iter().any(Vec::is_empty)) {
+            bail!("the bootstrap needs every sequence scored in blocks");
+        }
+        let spreads = paired(blocks, &points, &fns, &opts)?;
+        Ok(Intervals {
+            points,
+            spreads,
+            blocks: blocks.first().map_or(0, |t| t.iter().map(Vec::len).sum()),
+            sequences: blocks.first().map_or(0, Vec::len),
+            single: blocks
+                .first()
+                .map_or(0, |t| t.iter().filter(|s| s.len() == 1).count()),
+            opts,
+            block_frames: a.block_frames,
+        })
+    }
+
+    /// One line saying how the intervals were drawn (and a second one when some sequences are a
+    /// single block, which add nothing to the spread).
+    pub fn caption(&self) -> String {
+        let single = match self.single {
+            0 => String::new(),
+            k => format!(
+                "\nnote: {k} of the {} sequences are a single block each and add nothing to the \
+                 spread (shorter --block-frames give them more)",
+                self.sequences
+            ),
+        };
+        let line = format!(
+            "bootstrap: {} resamples of {}-frame blocks redrawn within each of {} sequence{} \
+             ({} blocks, scored each on its own), {}% intervals, seed {}",
+            self.opts.resamples,
+            self.block_frames,
+            self.sequences,
+            if self.sequences == 1 { "" } else { "s" },
+            self.blocks,
+            100.0 * self.opts.level,
+            self.opts.seed
+        );
+        line + &single
+    }
+
+    /// `value [lo, hi]` of tracker `t`'s metric `m` (percentages).
+    pub fn value_cell(&self, t: usize, m: usize) -> String {
+        cell(self.points[t][m], self.spreads[t].value[m])
+    }
+
+    /// `difference [lo, hi]` of tracker `t`'s metric `m` from the reference's (percentages).
+    pub fn diff_cell(&self, t: usize, m: usize) -> String {
+        cell(
+            self.points[t][m] - self.points[0][m],
+            self.spreads[t].diff[m],
+        )
+    }
+
+    /// The table of `tnt eval --bootstrap`: each tracker's values, then each other tracker's
+    /// differences from the first, with the share of resamples in which it is above.
+    /// `what` heads the names' column (`tracker`, `point`).
+    pub fn table(&self, what: &str, names: &[String]) -> String {
+        let mut out = String::new();
+        let w = names.iter().map(|n| n.len()).max().unwrap_or(7).max(7) + 2;
+        let _ = writeln!(out, "{}", self.caption());
+        let _ = write!(out, "{what:<w$}");
+        for (name, _) in METRICS {
+            let _ = write!(out, "{name:<24}");
+        }
+        end_line(&mut out);
+        for (t, n) in names.iter().enumerate() {
+            let _ = write!(out, "{n:<w$}");
+            for m in 0..METRICS.len() {
+                let _ = write!(out, "{:<24}", self.value_cell(t, m));
+            }
+            end_line(&mut out);
+        }
+        if names.len() > 1 {
+            let _ = writeln!(
+                out,
+                "difference from {} (share of resamples in which it is above 0)",
+                names[0]
+            );
+            for (t, n) in names.iter().enumerate().skip(1) {
+                let _ = write!(out, "{n:<w$}");
+                for m in 0..METRICS.len() {
+                    let c = format!(
+                        "{} ({:.0}%)",
+                        self.diff_cell(t, m),
+                        100.0 * self.spreads[t].above[m]
+                    );
+                    let _ = write!(out, "{c:<32}");
+                }
+                end_line(&mut out);
+            }
+        }
+        out
+    }
+
+    /// The intervals as JSON (fractions): how they were drawn, and per tracker and metric the
+    /// value, its interval and its difference from the first tracker.
+    pub fn json(&self, names: &[String]) -> Json {
+        let mut trackers = Map::new();
+        for (t, n) in names.iter().enumerate() {
+            let mut o = Map::new();
+            for (m, (name, _)) in METRICS.iter().enumerate() {
+                let (v, d) = (self.spreads[t].value[m], self.spreads[t].diff[m]);
+                o.insert(
+                    name.to_string(),
+                    json!({
+                        "value": self.points[t][m],
+                        "lo": v.lo,
+                        "hi": v.hi,
+                        "diff": self.points[t][m] - self.points[0][m],
+                        "diff_lo": d.lo,
+                        "diff_hi": d.hi,
+                        "diff_above": self.spreads[t].above[m],
+                    }),
+                );
+            }
+            trackers.insert(n.clone(), Json::Object(o));
+        }
+        json!({
+            "resamples": self.opts.resamples,
+            "seed": self.opts.seed,
+            "level": self.opts.level,
+            "block_frames": self.block_frames,
+            "blocks": self.blocks,
+            "reference": names.first(),
+            "trackers": Json::Object(trackers),
+        })
+    }
+}
+
+/// Ends a table line, without the padding of its last cell.
+fn end_line(out: &mut String) {
+    let keep = out.trim_end_matches(' ').len();
+    out.truncate(keep);
+    out.push('\n');
+}
+
+/// `v [lo, hi]` in percentages with two decimals.
+fn cell(v: f64, i: Interval) -> String {
+    format!(
+        "{:.2} [{:.2}, {:.2}]",
+        100.0 * v,
+        100.0 * i.lo,
+        100.0 * i.hi
+    )
+}
