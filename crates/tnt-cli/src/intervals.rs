@@ -113,6 +113,11 @@ impl Intervals {
     pub fn caption(&self) -> String {
         let single = match self.single {
             0 => String::new(),
+            1 => format!(
+                "\nnote: 1 of the {} sequences is a single block and adds nothing to the spread \
+                 (shorter --block-frames give it more)",
+                self.sequences
+            ),
             k => format!(
                 "\nnote: {k} of the {} sequences are a single block each and add nothing to the \
                  spread (shorter --block-frames give them more)",
