@@ -104,7 +104,6 @@ fn parse_benchmark(s: &str) -> Result<Benchmark, String> {
     Benchmark::parse(s).ok_or_else(|| format!("`{s}`: expected MOT15, MOT16, MOT17 or MOT20"))
 }
 
-/// Runs `tnt eval`.
 /// The folder to find ground-truth sequences in: `--gt` itself, or for a `gt.txt` file the
 /// sequence folder that holds it in `gt/` (whose `seqinfo.ini` gives the length).
 fn gt_root(gt: &Path) -> Result<PathBuf> {
@@ -125,7 +124,16 @@ fn gt_root(gt: &Path) -> Result<PathBuf> {
     })
 }
 
+/// Runs `tnt eval`.
 pub fn run(a: EvalArgs) -> Result<()> {
+    if a.bootstrap.is_none() && !a.blocks.is_default() {
+        bail!("--block-frames, --level and --bootstrap-seed belong to --bootstrap");
+    }
+    if a.bootstrap.is_some()
+        && (a.protocol == Protocol::Motmetrics || matches!(a.format, Format::Csv))
+    {
+        bail!("--bootstrap belongs to the TrackEval protocol, with --format table or json");
+    }
     let only = match (&a.seqs, &a.seqmap) {
         (Some(s), _) => Some(s.clone()),
         (None, Some(m)) => Some(tnt_mot::read_seqmap(m)?),
@@ -162,14 +170,6 @@ pub fn run(a: EvalArgs) -> Result<()> {
         },
         block_frames: a.bootstrap.map(|_| a.blocks.block_frames),
     };
-    if a.bootstrap.is_none() && !a.blocks.is_default() {
-        bail!("--block-frames, --level and --bootstrap-seed belong to --bootstrap");
-    }
-    if a.bootstrap.is_some()
-        && (a.protocol == Protocol::Motmetrics || matches!(a.format, Format::Csv))
-    {
-        bail!("--bootstrap belongs to the TrackEval protocol, with --format table or json");
-    }
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 {
         report::progress(jobs, "{bar:30} {pos}/{len} sequences scored")

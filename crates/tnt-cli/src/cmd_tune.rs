@@ -379,8 +379,10 @@ pub fn run(a: TuneArgs) -> Result<()> {
                 Ok(r)
             })
             .collect::<Result<Vec<tnt_mot::SeqResult>>>()?;
-        blocks.push(per_seq.iter().map(|r| r.blocks.clone()).collect());
-        scores.push(per_seq.into_iter().map(|r| r.metrics).collect());
+        let (m, b): (Vec<Metrics>, Vec<Vec<Metrics>>) =
+            per_seq.into_iter().map(|r| (r.metrics, r.blocks)).unzip();
+        scores.push(m);
+        blocks.push(b);
     }
     bar.finish_and_clear();
     let combined: Vec<Metrics> = scores.iter().map(|s| Metrics::combine(s)).collect();
