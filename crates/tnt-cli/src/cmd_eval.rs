@@ -127,8 +127,9 @@ fn gt_root(gt: &Path) -> Result<PathBuf> {
 /// Runs `tnt eval`.
 pub fn run(a: EvalArgs) -> Result<()> {
     if a.bootstrap.is_none() && !a.blocks.is_default() {
-        bail!("--block-frames, --level and --bootstrap-seed belong to --bootstrap");
+        bail!("--block-frames, --level, --bootstrap-seed and --resample belong to --bootstrap");
     }
+    a.blocks.check()?;
     if a.bootstrap.is_some()
         && (a.protocol == Protocol::Motmetrics || matches!(a.format, Format::Csv))
     {
@@ -168,7 +169,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             NumberingArg::Original => Numbering::Original,
             NumberingArg::FromOne => Numbering::FromOne,
         },
-        block_frames: a.bootstrap.map(|_| a.blocks.block_frames),
+        block_frames: a.bootstrap.and(a.blocks.scored_blocks()),
     };
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 {
@@ -205,7 +206,12 @@ pub fn run(a: EvalArgs) -> Result<()> {
         Some(n) => {
             let blocks: Vec<Vec<Vec<tnt_mot::Metrics>>> = results
                 .iter()
-                .map(|r| r.sequences.iter().map(|s| s.blocks.clone()).collect())
+                .map(|r| {
+                    r.sequences
+                        .iter()
+                        .map(|s| a.blocks.units(&s.metrics, s.blocks.clone()))
+                        .collect()
+                })
                 .collect();
             let combined: Vec<&tnt_mot::Metrics> = results.iter().map(|r| &r.combined).collect();
             Some(Intervals::draw(&blocks, &combined, n, &a.blocks)?)

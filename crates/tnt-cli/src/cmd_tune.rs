@@ -278,8 +278,9 @@ pub fn run(a: TuneArgs) -> Result<()> {
         );
     }
     if a.ci.is_none() && !a.blocks.is_default() {
-        bail!("--block-frames, --level and --bootstrap-seed belong to --ci");
+        bail!("--block-frames, --level, --bootstrap-seed and --resample belong to --ci");
     }
+    a.blocks.check()?;
     if a.ci.is_some() && a.format == Format::Csv {
         bail!("--ci prints its intervals with --format table");
     }
@@ -324,7 +325,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
     // Per point: the metrics of every sequence, in order, and with --ci its blocks' metrics.
     let mut scores: Vec<Vec<Metrics>> = Vec::with_capacity(pts.len());
     let mut blocks: Vec<Vec<Vec<Metrics>>> = Vec::with_capacity(pts.len());
-    let block_frames = a.ci.map(|_| a.blocks.block_frames);
+    let block_frames = a.ci.and(a.blocks.scored_blocks());
     for p in &pts {
         let models = match &p.train {
             Some(cfg) => {
@@ -379,8 +380,13 @@ pub fn run(a: TuneArgs) -> Result<()> {
                 Ok(r)
             })
             .collect::<Result<Vec<tnt_mot::SeqResult>>>()?;
-        let (m, b): (Vec<Metrics>, Vec<Vec<Metrics>>) =
-            per_seq.into_iter().map(|r| (r.metrics, r.blocks)).unzip();
+        let (m, b): (Vec<Metrics>, Vec<Vec<Metrics>>) = per_seq
+            .into_iter()
+            .map(|r| {
+                let units = a.blocks.units(&r.metrics, r.blocks);
+                (r.metrics, units)
+            })
+            .unzip();
         scores.push(m);
         blocks.push(b);
     }

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use anyhow::{bail, Result};
 use clap::Args;
 use serde_json::{json, Map, Value as Json};
-use tnt_mot::bootstrap::{paired, BootstrapOptions, Interval, MetricFn, Spread};
+use tnt_mot::bootstrap::{paired, BootstrapOptions, Interval, MetricFn, Spread, Unit};
 use tnt_mot::Metrics;
 
 /// The bootstrap's options, shared by `tnt eval` and `tnt tune`.
@@ -22,12 +22,53 @@ pub struct BlockArgs {
     /// Seed of the bootstrap's draws.
     #[arg(long = "bootstrap-seed", default_value_t = 0)]
     pub seed: u64,
+    /// What each resample redraws: `blocks` of frames within each sequence (how much a score
+    /// depends on the stretches of footage scored, the tracker's decisions held fixed), or whole
+    /// `sequences`, each scored whole (a difference that sits in a few sequences gets a wide
+    /// interval; coarse with few sequences).
+    #[arg(long, value_enum, default_value = "blocks")]
+    pub resample: Resample,
+}
+
+/// CLI spelling of [`Unit`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Resample {
+    /// Blocks of frames within each sequence.
+    Blocks,
+    /// Whole sequences.
+    Sequences,
 }
 
 impl BlockArgs {
     /// Whether every option has its default (so that they can be refused without a bootstrap).
     pub fn is_default(&self) -> bool {
-        self.block_frames == 100 && self.level == 0.95 && self.seed == 0
+        self.block_frames == 100
+            && self.level == 0.95
+            && self.seed == 0
+            && self.resample == Resample::Blocks
+    }
+
+    /// The block length to score sequences in: none when whole sequences are redrawn.
+    pub fn scored_blocks(&self) -> Option<u32> {
+        (self.resample == Resample::Blocks).then_some(self.block_frames)
+    }
+
+    /// What each resample draws from: the blocks of each sequence (`blocks`, with
+    /// [`BlockArgs::scored_blocks`]), or the sequence's whole metrics when whole sequences are
+    /// redrawn.
+    pub fn units(&self, whole: &Metrics, blocks: Vec<Metrics>) -> Vec<Metrics> {
+        match self.resample {
+            Resample::Blocks => blocks,
+            Resample::Sequences => vec![whole.clone()],
+        }
+    }
+
+    /// Refuses a block length given with whole-sequence resampling, where it means nothing.
+    pub fn check(&self) -> Result<()> {
+        if self.resample == Resample::Sequences && self.block_frames != 100 {
+            bail!("--block-frames belongs to --resample blocks");
+        }
+        Ok(())
     }
 }
 
@@ -87,6 +128,10 @@ impl Intervals {
             .collect();
         let fns: Vec<MetricFn> = METRICS.iter().map(|(_, f)| *f).collect();
         let opts = BootstrapOptions {
+            unit: match a.resample {
+                Resample::Blocks => Unit::Blocks,
+                Resample::Sequences => Unit::Sequences,
+            },
             resamples,
             seed: a.seed,
             level: a.level,
@@ -111,6 +156,16 @@ impl Intervals {
     /// One line saying how the intervals were drawn (and a second one when some sequences are a
     /// single block, which add nothing to the spread).
     pub fn caption(&self) -> String {
+        if self.opts.unit == Unit::Sequences {
+            return format!(
+                "bootstrap: {} resamples of whole sequences ({} sequences, each scored whole), \
+                 {}% intervals, seed {}",
+                self.opts.resamples,
+                self.sequences,
+                100.0 * self.opts.level,
+                self.opts.seed
+            );
+        }
         let single = match self.single {
             0 => String::new(),
             1 => format!(
@@ -216,6 +271,10 @@ impl Intervals {
             trackers.insert(n.clone(), Json::Object(o));
         }
         json!({
+            "resample": match self.opts.unit {
+                Unit::Blocks => "blocks",
+                Unit::Sequences => "sequences",
+            },
             "resamples": self.opts.resamples,
             "seed": self.opts.seed,
             "level": self.opts.level,

@@ -442,6 +442,14 @@ fn bootstrap_intervals_are_paired_in_json_and_table() {
         String::from_utf8_lossy(&out.get_output().stderr).into_owned()
     };
     assert!(e(&["--block-frames", "50"]).contains("belong to --bootstrap"));
+    assert!(e(&["--resample", "sequences"]).contains("belong to --bootstrap"));
+    let whole = ["--bootstrap", "10", "--resample", "sequences"];
+    assert!(e(&[&whole[..], &["--block-frames", "50"]].concat()).contains("--resample blocks"));
+    // One sequence redrawn whole is always itself: the intervals close on the values.
+    let j = json_output(eval(&seq, &a).args(whole).args(["--format", "json"]));
+    let h = &j["bootstrap"]["trackers"]["a"]["HOTA"];
+    assert_eq!(j["bootstrap"]["resample"], "sequences");
+    assert_eq!((&h["lo"], &h["hi"]), (&h["value"], &h["value"]), "{h}");
     assert!(e(&["--bootstrap", "10", "--format", "csv"]).contains("--format table or json"));
     assert!(e(&["--bootstrap", "10", "--protocol", "motmetrics"]).contains("TrackEval protocol"));
     assert!(e(&["--bootstrap", "0"]).contains(">= 1"));

@@ -1,13 +1,13 @@
-//! How far a score could move on other footage like it: intervals for the metrics by a paired,
-//! stratified block bootstrap. Each sequence's scored frames are cut into blocks that are scored
-//! on their own ([`crate::EvalOptions::block_frames`]); a resample redraws, within every
-//! sequence, as many blocks as it has, with replacement, and combines them as TrackEval combines
-//! sequences. Every tracker is redrawn with the same blocks, so differences between trackers are
-//! paired.
+//! How far a score could move on other footage like it: intervals for the metrics by a paired
+//! bootstrap. Each sequence's scored frames are cut into blocks that are scored on their own
+//! ([`crate::EvalOptions::block_frames`]); a resample redraws, within every sequence, as many
+//! blocks as it has, with replacement ([`Unit::Blocks`]), or redraws whole sequences
+//! ([`Unit::Sequences`]), and combines what it drew as TrackEval combines sequences. Every tracker
+//! is redrawn with the same draws, so differences between trackers are paired.
 //!
-//! A block is scored alone, so identities are cut at its borders: the intervals measure how the
-//! scores vary from one stretch of footage to another, not the weight of identity errors longer
-//! than a block. The point values themselves always come from the whole selection.
+//! A block is scored alone, so identities are cut at its borders: block intervals measure how the
+//! scores vary from one stretch of footage to another, with the tracker's decisions held fixed.
+//! The point values themselves always come from the whole selection.
 
 use rayon::prelude::*;
 
@@ -34,9 +34,24 @@ impl Interval {
     }
 }
 
+/// What a resample redraws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Unit {
+    /// Blocks, within each sequence (as many as it has): how much a score depends on which
+    /// stretches of footage were scored, with the tracker's decisions held fixed.
+    #[default]
+    Blocks,
+    /// Whole sequences (as many as there are), each with all its blocks: each sequence's share
+    /// of a difference counts as one draw, so a difference that sits in a few sequences gets a
+    /// wide interval (coarse with few sequences).
+    Sequences,
+}
+
 /// How a bootstrap is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BootstrapOptions {
+    /// What a resample redraws.
+    pub unit: Unit,
     /// Number of resamples.
     pub resamples: usize,
     /// Seed of the draws (the same seed gives the same intervals).
@@ -91,17 +106,18 @@ pub fn paired(
                 .into(),
         ));
     }
-    let eval = |t: usize, pick: &mut dyn FnMut(usize, usize) -> usize| -> Vec<f64> {
-        let chosen: Vec<&Metrics> = shape
-            .iter()
-            .enumerate()
-            .flat_map(|(s, &n)| (0..n).map(move |b| (s, b)))
-            .map(|(s, b)| &blocks[t][s][pick(s, b)])
-            .collect();
-        let m = Metrics::combine_refs(&chosen);
+    // The metrics of tracker `t` over the chosen (sequence, block) pairs, combined.
+    let eval = |t: usize, chosen: &[(usize, usize)]| -> Vec<f64> {
+        let picked: Vec<&Metrics> = chosen.iter().map(|&(s, b)| &blocks[t][s][b]).collect();
+        let m = Metrics::combine_refs(&picked);
         metrics.iter().map(|f| f(&m)).collect()
     };
-    let all: Vec<Vec<f64>> = (0..blocks.len()).map(|t| eval(t, &mut |_, b| b)).collect();
+    let every: Vec<(usize, usize)> = shape
+        .iter()
+        .enumerate()
+        .flat_map(|(s, &n)| (0..n).map(move |b| (s, b)))
+        .collect();
+    let all: Vec<Vec<f64>> = (0..blocks.len()).map(|t| eval(t, &every)).collect();
     // Per resample, per tracker, per metric: the resampled value.
     let draws: Vec<Vec<Vec<f64>>> = (0..opts.resamples)
         .into_par_iter()
@@ -111,13 +127,19 @@ pub fn paired(
                     .wrapping_mul(0x2545_F491_4F6C_DD1D)
                     .wrapping_add(r as u64),
             );
-            let picks: Vec<Vec<usize>> = shape
-                .iter()
-                .map(|&n| (0..n).map(|_| rng.below(n)).collect())
-                .collect();
-            (0..blocks.len())
-                .map(|t| eval(t, &mut |s, b| picks[s][b]))
-                .collect()
+            let chosen: Vec<(usize, usize)> = match opts.unit {
+                Unit::Blocks => shape
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(s, &n)| (0..n).map(move |_| s))
+                    .map(|s| (s, rng.below(shape[s])))
+                    .collect(),
+                Unit::Sequences => (0..shape.len())
+                    .map(|_| rng.below(shape.len()))
+                    .flat_map(|s| (0..shape[s]).map(move |b| (s, b)))
+                    .collect(),
+            };
+            (0..blocks.len()).map(|t| eval(t, &chosen)).collect()
         })
         .collect();
     let tail = (1.0 - opts.level) / 2.0;
@@ -183,6 +205,7 @@ mod tests {
         let f: [MetricFn; 0] = [];
         for (resamples, level) in [(0, 0.95), (10, 1.0), (10, 0.0)] {
             let o = BootstrapOptions {
+                unit: Unit::Blocks,
                 resamples,
                 seed: 0,
                 level,

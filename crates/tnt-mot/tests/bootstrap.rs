@@ -6,7 +6,7 @@
 mod common;
 
 use common::{fixtures, shared_data};
-use tnt_mot::bootstrap::{paired, BootstrapOptions, MetricFn, Spread};
+use tnt_mot::bootstrap::{paired, BootstrapOptions, MetricFn, Spread, Unit};
 use tnt_mot::eval::{block_ranges, eval_records, tracker_file, GtSeq};
 use tnt_mot::metrics::mean;
 use tnt_mot::records::load_tracks;
@@ -46,6 +46,15 @@ fn blocks_of(
     data: &[(GtSeq, Vec<TrackRecord>, u32, u32)],
     keep: impl Fn(&TrackRecord) -> bool,
 ) -> (Vec<Vec<Metrics>>, Metrics) {
+    let (blocks, whole) = scored(data, keep);
+    (blocks, Metrics::combine(&whole))
+}
+
+/// Per sequence: the blocks of `tracks` (those `keep` keeps), and the whole selection's metrics.
+fn scored(
+    data: &[(GtSeq, Vec<TrackRecord>, u32, u32)],
+    keep: impl Fn(&TrackRecord) -> bool,
+) -> (Vec<Vec<Metrics>>, Vec<Metrics>) {
     let mut blocks = Vec::new();
     let mut whole = Vec::new();
     for (gt, tracks, first, last) in data {
@@ -54,7 +63,7 @@ fn blocks_of(
         blocks.push(r.blocks);
         whole.push(r.metrics);
     }
-    (blocks, Metrics::combine(&whole))
+    (blocks, whole)
 }
 
 fn hota(m: &Metrics) -> f64 {
@@ -73,11 +82,22 @@ fn draw(
     resamples: usize,
     seed: u64,
 ) -> Vec<Spread> {
+    draw_units(blocks, whole, resamples, seed, Unit::Blocks)
+}
+
+fn draw_units(
+    blocks: &[Vec<Vec<Metrics>>],
+    whole: &[&Metrics],
+    resamples: usize,
+    seed: u64,
+    unit: Unit,
+) -> Vec<Spread> {
     let point: Vec<Vec<f64>> = whole
         .iter()
         .map(|m| FNS.iter().map(|f| f(m)).collect())
         .collect();
     let o = BootstrapOptions {
+        unit,
         resamples,
         seed,
         level: 0.95,
@@ -151,4 +171,29 @@ fn the_bootstrap_is_paired_finds_a_worse_copy_and_repeats_for_a_seed() {
         "same seed, same intervals"
     );
     assert_ne!(draw(&blocks, &whole, 400, 8)[0].value, s[0].value);
+}
+
+#[test]
+fn whole_sequences_can_be_the_unit() {
+    let data = load();
+    let (_, full) = scored(&data, |_| true);
+    let (_, thin) = scored(&data, |r| r.id % 3 != 0);
+    // Each sequence is one unit: its whole selection's metrics.
+    let units = |w: &[Metrics]| w.iter().map(|m| vec![m.clone()]).collect::<Vec<_>>();
+    let blocks = vec![units(&full), units(&full), units(&thin)];
+    let (a, b) = (Metrics::combine(&full), Metrics::combine(&thin));
+    let whole = [&a, &a, &b];
+    let s = draw_units(&blocks, &whole, 400, 3, Unit::Sequences);
+    for (m, f) in FNS.iter().enumerate() {
+        let v = s[0].value[m];
+        assert!(v.lo <= f(&a) && f(&a) <= v.hi && v.hi > v.lo, "{v:?}");
+        assert_eq!((s[1].diff[m].lo, s[1].diff[m].hi), (0.0, 0.0));
+        assert!(s[2].diff[m].hi < 0.0, "{:?}", s[2].diff[m]);
+    }
+    // With one unit per sequence, redrawing within each sequence changes nothing.
+    let fixed = draw_units(&blocks, &whole, 400, 3, Unit::Blocks);
+    assert_eq!(
+        (fixed[0].value[0].lo, fixed[0].value[0].hi),
+        (hota(&a), hota(&a))
+    );
 }
