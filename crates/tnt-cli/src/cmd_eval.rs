@@ -73,7 +73,7 @@ pub struct EvalArgs {
     /// Also give intervals for HOTA, IDF1 and MOTA, and with several trackers for each one's
     /// difference from the first, from this many resamples of blocks of frames redrawn within
     /// each sequence (a paired block bootstrap; table and JSON output).
-    #[arg(long, value_name = "RESAMPLES", value_parser = crate::at_least::<usize>(1))]
+    #[arg(long, value_name = "RESAMPLES", value_parser = crate::intervals::resamples)]
     pub bootstrap: Option<usize>,
     /// The bootstrap's blocks, coverage and seed.
     #[command(flatten)]

@@ -108,7 +108,7 @@ pub struct TuneArgs {
     /// Also give intervals for every point's HOTA, IDF1 and MOTA, and for its difference from the
     /// first point, from this many resamples of blocks of frames redrawn within each sequence (a
     /// paired block bootstrap, as `tnt eval --bootstrap`; table output).
-    #[arg(long, value_name = "RESAMPLES", value_parser = crate::at_least::<usize>(1))]
+    #[arg(long, value_name = "RESAMPLES", value_parser = crate::intervals::resamples)]
     pub ci: Option<usize>,
     /// The intervals' blocks, coverage and seed.
     #[command(flatten)]

@@ -72,6 +72,19 @@ impl BlockArgs {
     }
 }
 
+/// The most resamples a bootstrap may draw (its draws are kept in memory: about 50 bytes per
+/// resample and tracker).
+pub const MAX_RESAMPLES: usize = 100_000;
+
+/// Parses a resample count: a whole number in 1..=[`MAX_RESAMPLES`].
+pub fn resamples(s: &str) -> Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .ok()
+        .filter(|n| (1..=MAX_RESAMPLES).contains(n))
+        .ok_or_else(|| format!("expected a whole number of resamples in 1..={MAX_RESAMPLES}"))
+}
+
 fn level(s: &str) -> Result<f64, String> {
     s.trim()
         .parse::<f64>()

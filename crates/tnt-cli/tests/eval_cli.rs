@@ -452,6 +452,7 @@ fn bootstrap_intervals_are_paired_in_json_and_table() {
     assert_eq!((&h["lo"], &h["hi"]), (&h["value"], &h["value"]), "{h}");
     assert!(e(&["--bootstrap", "10", "--format", "csv"]).contains("--format table or json"));
     assert!(e(&["--bootstrap", "10", "--protocol", "motmetrics"]).contains("TrackEval protocol"));
-    assert!(e(&["--bootstrap", "0"]).contains(">= 1"));
+    assert!(e(&["--bootstrap", "0"]).contains("in 1..=100000"));
+    assert!(e(&["--bootstrap", "100001"]).contains("in 1..=100000"));
     assert!(e(&["--bootstrap", "10", "--level", "1"]).contains("(0, 1)"));
 }
