@@ -72,7 +72,7 @@ pub struct EvalArgs {
     pub out: Option<PathBuf>,
     /// Also give intervals for HOTA, IDF1 and MOTA, and with several trackers for each one's
     /// difference from the first, from this many resamples of blocks of frames redrawn within
-    /// each sequence (a paired block bootstrap; table and JSON output).
+    /// each sequence (a paired block bootstrap).
     #[arg(long, value_name = "RESAMPLES", value_parser = crate::intervals::resamples)]
     pub bootstrap: Option<usize>,
     /// The bootstrap's blocks, coverage and seed.
@@ -130,10 +130,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
         bail!("--block-frames, --level, --bootstrap-seed and --resample belong to --bootstrap");
     }
     a.blocks.check()?;
-    if a.bootstrap.is_some()
-        && (a.protocol == Protocol::Motmetrics || matches!(a.format, Format::Csv))
-    {
-        bail!("--bootstrap belongs to the TrackEval protocol, with --format table or json");
+    if a.bootstrap.is_some() && a.protocol == Protocol::Motmetrics {
+        bail!("--bootstrap belongs to the TrackEval protocol");
     }
     let only = match (&a.seqs, &a.seqmap) {
         (Some(s), _) => Some(s.clone()),
@@ -233,7 +231,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             a.per_alpha,
             intervals.as_ref().map(|i| i.json(&names)),
         ),
-        Format::Csv => report::to_csv(&results, a.per_alpha),
+        Format::Csv => report::to_csv(&results, a.per_alpha, intervals.as_ref()),
     };
     if let Some(p) = &a.plot {
         let caption = format!(

@@ -107,7 +107,7 @@ pub struct TuneArgs {
     pub out: Option<PathBuf>,
     /// Also give intervals for every point's HOTA, IDF1 and MOTA, and for its difference from the
     /// first point, from this many resamples of blocks of frames redrawn within each sequence (a
-    /// paired block bootstrap, as `tnt eval --bootstrap`; table output).
+    /// paired block bootstrap, as `tnt eval --bootstrap`).
     #[arg(long, value_name = "RESAMPLES", value_parser = crate::intervals::resamples)]
     pub ci: Option<usize>,
     /// The intervals' blocks, coverage and seed.
@@ -281,9 +281,6 @@ pub fn run(a: TuneArgs) -> Result<()> {
         bail!("--block-frames, --level, --bootstrap-seed and --resample belong to --ci");
     }
     a.blocks.check()?;
-    if a.ci.is_some() && a.format == Format::Csv {
-        bail!("--ci prints its intervals with --format table");
-    }
     if a.refit && a.model.is_some() {
         bail!("--model gives every point one edge model; --refit fits one per fold instead");
     }
@@ -393,21 +390,27 @@ pub fn run(a: TuneArgs) -> Result<()> {
     bar.finish_and_clear();
     let combined: Vec<Metrics> = scores.iter().map(|s| Metrics::combine(s)).collect();
     let best = best_point(&combined, a.rank);
+    let intervals = match a.ci {
+        Some(n) => {
+            let refs: Vec<&Metrics> = combined.iter().collect();
+            Some(Intervals::draw(&blocks, &refs, n, &a.blocks)?)
+        }
+        None => None,
+    };
     match a.format {
         Format::Table => {
             print!(
                 "{}",
                 report(&a, &axes, &pts, &seqs, &scores, &combined, best)
             );
-            if let Some(n) = a.ci {
-                let refs: Vec<&Metrics> = combined.iter().collect();
-                let iv = Intervals::draw(&blocks, &refs, n, &a.blocks)?;
+            if let Some(iv) = &intervals {
                 let names: Vec<String> = pts.iter().map(Point::label).collect();
                 print!("{}", iv.table("point", &names));
             }
         }
         Format::Csv => {
-            print!("{}", csv(&axes, &pts, &seqs, &scores, &combined));
+            let iv = intervals.as_ref();
+            print!("{}", csv(&axes, &pts, &seqs, &scores, &combined, iv));
             eprintln!("best by {}: {}", a.rank.metric(), pts[best].label());
         }
     }
@@ -562,6 +565,7 @@ fn csv(
     seqs: &[SeqDir],
     scores: &[Vec<Metrics>],
     combined: &[Metrics],
+    intervals: Option<&Intervals>,
 ) -> String {
     use std::fmt::Write as _;
     let cell = |v: &str| {
@@ -575,13 +579,17 @@ fn csv(
     for (k, _) in axes {
         let _ = write!(out, ",{}", cell(k));
     }
-    out.push_str(",HOTA,IDF1,MOTA,IDSW\n");
-    for ((p, s), all) in pts.iter().zip(scores).zip(combined) {
+    out.push_str(",HOTA,IDF1,MOTA,IDSW");
+    if intervals.is_some() {
+        out.push_str(&Intervals::csv_header());
+    }
+    out.push('\n');
+    for (k, ((p, s), all)) in pts.iter().zip(scores).zip(combined).enumerate() {
         let names = seqs
             .iter()
-            .map(|q| q.name())
-            .chain(std::iter::once("COMBINED"));
-        for (name, m) in names.zip(s.iter().chain(std::iter::once(all))) {
+            .map(|q| (q.name(), None))
+            .chain(std::iter::once(("COMBINED", Some(k))));
+        for ((name, at), m) in names.zip(s.iter().chain(std::iter::once(all))) {
             out.push_str(&cell(name));
             for (_, v) in &p.values {
                 let _ = write!(out, ",{}", cell(v));
@@ -593,6 +601,9 @@ fn csv(
                     None => write!(out, ","),
                 }
                 .expect("writing to a String");
+            }
+            if let Some(i) = intervals {
+                out.push_str(&i.csv_cells(at));
             }
             out.push('\n');
         }

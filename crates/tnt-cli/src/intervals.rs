@@ -306,6 +306,39 @@ fn end_line(out: &mut String) {
     out.push('\n');
 }
 
+impl Intervals {
+    /// The CSV columns the intervals add (fractions): per metric `M_lo`, `M_hi`, then the
+    /// difference from the first row's tracker or point, `dM`, `dM_lo`, `dM_hi`, `dM_above`.
+    pub fn csv_header() -> String {
+        let mut out = String::new();
+        for (m, _) in METRICS {
+            let _ = write!(out, ",{m}_lo,{m}_hi");
+        }
+        for (m, _) in METRICS {
+            let _ = write!(out, ",d{m},d{m}_lo,d{m}_hi,d{m}_above");
+        }
+        out
+    }
+
+    /// The CSV cells of [`Intervals::csv_header`] for tracker (point) `t`; with `None`, as many
+    /// empty cells (a sequence's row).
+    pub fn csv_cells(&self, t: Option<usize>) -> String {
+        let Some(t) = t else {
+            return ",".repeat(6 * METRICS.len());
+        };
+        let s = &self.spreads[t];
+        let mut out = String::new();
+        for v in &s.value {
+            let _ = write!(out, ",{},{}", v.lo, v.hi);
+        }
+        for (m, d) in s.diff.iter().enumerate() {
+            let at = self.points[t][m] - self.points[0][m];
+            let _ = write!(out, ",{at},{},{},{}", d.lo, d.hi, s.above[m]);
+        }
+        out
+    }
+}
+
 /// `v [lo, hi]` in percentages with two decimals.
 fn cell(v: f64, i: Interval) -> String {
     format!(

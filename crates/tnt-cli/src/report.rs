@@ -109,8 +109,14 @@ pub fn to_json(results: &[TrackerResult], per_alpha: bool, bootstrap: Option<Jso
     s
 }
 
-/// CSV with a header of metric names.
-pub fn to_csv(results: &[TrackerResult], per_alpha: bool) -> String {
+/// CSV with a header of metric names; with `intervals`, their columns on each tracker's
+/// `COMBINED` row ([`Intervals::csv_header`]).
+pub fn to_csv(
+    results: &[TrackerResult],
+    per_alpha: bool,
+    intervals: Option<&crate::intervals::Intervals>,
+) -> String {
+    use crate::intervals::Intervals;
     let mut out = String::new();
     let Some(first) = results.first() else {
         return out;
@@ -124,10 +130,15 @@ pub fn to_csv(results: &[TrackerResult], per_alpha: bool) -> String {
     if per_alpha {
         names.extend(first.combined.per_alpha().into_iter().map(|(k, _)| k));
     }
-    let _ = writeln!(out, "tracker,seq,{}", names.join(","));
-    for r in results {
-        let rows = r.sequences.iter().map(|s| (s.name.as_str(), &s.metrics));
-        for (name, m) in rows.chain(std::iter::once(("COMBINED", &r.combined))) {
+    let extra = intervals.map_or(String::new(), |_| Intervals::csv_header());
+    let _ = writeln!(out, "tracker,seq,{}{extra}", names.join(","));
+    for (t, r) in results.iter().enumerate() {
+        let rows = r
+            .sequences
+            .iter()
+            .map(|s| (s.name.as_str(), &s.metrics, None));
+        let all = std::iter::once(("COMBINED", &r.combined, Some(t)));
+        for (name, m, at) in rows.chain(all) {
             let mut vals: Vec<Value> = m.summary().into_iter().map(|(_, v)| v).collect();
             if per_alpha {
                 vals.extend(m.per_alpha().into_iter().map(|(_, v)| v));
@@ -139,7 +150,8 @@ pub fn to_csv(results: &[TrackerResult], per_alpha: bool) -> String {
                     Value::Float(f) => format!("{f}"),
                 })
                 .collect();
-            let _ = writeln!(out, "{},{},{}", r.tracker, name, cells.join(","));
+            let extra = intervals.map_or(String::new(), |i| i.csv_cells(at));
+            let _ = writeln!(out, "{},{},{}{extra}", r.tracker, name, cells.join(","));
         }
     }
     out

@@ -437,6 +437,27 @@ fn bootstrap_intervals_are_paired_in_json_and_table() {
         "{t}"
     );
     assert!(t.contains("difference from a (share of resamples"), "{t}");
+    // CSV: the intervals' columns, filled on each tracker's COMBINED row only.
+    let csv = String::from_utf8(run("csv").assert().success().get_output().stdout.clone()).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| rows[0].iter().position(|c| *c == name).unwrap();
+    assert_eq!(rows[0].len(), col("Frames") + 1 + 18, "{:?}", rows[0]);
+    for r in &rows[1..] {
+        let lo = r[col("IDF1_lo")];
+        assert_eq!(lo.is_empty(), r[1] != "COMBINED", "{r:?}");
+        if r[0] == "byte" && r[1] == "COMBINED" {
+            let f = |c: &str| r[col(c)].parse::<f64>().unwrap();
+            assert_eq!(
+                f("IDF1_lo"),
+                bs["trackers"]["byte"]["IDF1"]["lo"].as_f64().unwrap()
+            );
+            assert!(
+                (f("dIDF1") - (f("IDF1") - bs["trackers"]["a"]["IDF1"]["value"].as_f64().unwrap()))
+                    .abs()
+                    < 1e-12
+            );
+        }
+    }
     let e = |args: &[&str]| {
         let out = eval(&seq, &a).args(args).assert().failure();
         String::from_utf8_lossy(&out.get_output().stderr).into_owned()
@@ -450,7 +471,6 @@ fn bootstrap_intervals_are_paired_in_json_and_table() {
     let h = &j["bootstrap"]["trackers"]["a"]["HOTA"];
     assert_eq!(j["bootstrap"]["resample"], "sequences");
     assert_eq!((&h["lo"], &h["hi"]), (&h["value"], &h["value"]), "{h}");
-    assert!(e(&["--bootstrap", "10", "--format", "csv"]).contains("--format table or json"));
     assert!(e(&["--bootstrap", "10", "--protocol", "motmetrics"]).contains("TrackEval protocol"));
     assert!(e(&["--bootstrap", "0"]).contains("in 1..=100000"));
     assert!(e(&["--bootstrap", "100001"]).contains("in 1..=100000"));

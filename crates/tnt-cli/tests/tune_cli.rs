@@ -245,8 +245,20 @@ fn intervals_name_their_draws_and_differences_are_taken_from_the_first_point() {
         num(d[0]) > 0.0 && num(d[1]) <= num(d[0]) && num(d[0]) <= num(d[2]),
         "{out}"
     );
+    // The CSV's COMBINED rows carry the same intervals (as fractions), the sequences' rows none.
+    let csv =
+        success_stdout(tune().args(["--grid", "hold=0,15", "--ci", "200", "--format", "csv"]));
+    let lines: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| lines[0].iter().position(|c| *c == name).unwrap();
+    let last = lines.iter().rfind(|r| r[0] == "COMBINED").unwrap();
+    let cell = |c: &str| 100.0 * last[col(c)].parse::<f64>().unwrap();
+    assert!((cell("dHOTA") - num(d[0])).abs() < 0.006, "{csv}");
+    assert!((cell("dHOTA_lo") - num(d[1])).abs() < 0.006, "{csv}");
+    let seq_rows = lines[1..].iter().filter(|r| r[0] != "COMBINED");
+    assert!(
+        seq_rows.clone().count() == 4 && seq_rows.into_iter().all(|r| r[col("dHOTA")].is_empty())
+    );
     for (args, says) in [
-        (vec!["--ci", "10", "--format", "csv"], "--format table"),
         (vec!["--level", "0.9"], "belong to --ci"),
         (vec!["--ci", "10", "--level", "1.5"], "(0, 1)"),
     ] {
