@@ -18,6 +18,8 @@ Examples:
   tnt eval --gt PETS09-S2L1/gt/gt.txt --tracker result.txt     # one sequence, files as py-motmetrics takes them
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --protocol motmetrics   # py-motmetrics' numbers
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --trackeval-out results  # TrackEval's files
+  tnt eval --gt ../shared/data/MOT17/train --tracker out/a --tracker out/b --frames second-half \\
+    --bootstrap 2000   # 95% intervals, and b's difference from a
 
 Tracker folders hold <SEQ>.txt (or TrackEval's <SEQ> under data/); a tracker file is one
 sequence's result, and is named by its file stem in the tables. With --frames first-half,

@@ -28,6 +28,8 @@ Examples:
     --jitter-power 0.5 --grid iou_thresh=0.5,0.6 --grid hold=0,15 --out best.toml
   # One setting around the preset, with its built-in model (no refit):
   tnt tune ../shared/data/MOT17/train --preset mot17 --grid max_gap=60,90,120
+  # ... with intervals for each point's difference from the first (max_gap = 60):
+  tnt tune ../shared/data/MOT17/train --preset mot17 --grid max_gap=60,90,120 --ci 2000
 
 Every combination of the --grid values is a point. The points are ranked by --rank over all the
 sequences combined (TrackEval's combination, as `tnt eval` prints it). Only --frames is tracked
