@@ -9,15 +9,20 @@ use serde_json::{json, Map, Value as Json};
 use tnt_mot::bootstrap::{paired, BootstrapOptions, Interval, MetricFn, Spread, Unit};
 use tnt_mot::Metrics;
 
+/// The default block length, in frames.
+const BLOCK_FRAMES: u32 = 100;
+/// The default coverage.
+const LEVEL: f64 = 0.95;
+
 /// The bootstrap's options, shared by `tnt eval` and `tnt tune`.
 #[derive(Args, Debug, Clone)]
 pub struct BlockArgs {
     /// Length of the blocks the frames are cut into for the intervals, in frames (each block is
     /// scored on its own, so identities are cut at its borders).
-    #[arg(long, default_value_t = 100, value_parser = crate::at_least::<u32>(1))]
+    #[arg(long, default_value_t = BLOCK_FRAMES, value_parser = crate::at_least::<u32>(1))]
     pub block_frames: u32,
     /// Coverage of the intervals, in (0, 1).
-    #[arg(long, default_value_t = 0.95, value_parser = level)]
+    #[arg(long, default_value_t = LEVEL, value_parser = level)]
     pub level: f64,
     /// Seed of the bootstrap's draws.
     #[arg(long = "bootstrap-seed", default_value_t = 0)]
@@ -42,8 +47,8 @@ pub enum Resample {
 impl BlockArgs {
     /// Whether every option has its default (so that they can be refused without a bootstrap).
     pub fn is_default(&self) -> bool {
-        self.block_frames == 100
-            && self.level == 0.95
+        self.block_frames == BLOCK_FRAMES
+            && self.level == LEVEL
             && self.seed == 0
             && self.resample == Resample::Blocks
     }
@@ -65,7 +70,7 @@ impl BlockArgs {
 
     /// Refuses a block length given with whole-sequence resampling, where it means nothing.
     pub fn check(&self) -> Result<()> {
-        if self.resample == Resample::Sequences && self.block_frames != 100 {
+        if self.resample == Resample::Sequences && self.block_frames != BLOCK_FRAMES {
             bail!("--block-frames belongs to --resample blocks");
         }
         Ok(())
@@ -108,8 +113,8 @@ fn mota(m: &Metrics) -> f64 {
     m.clear.mota
 }
 
-/// Intervals for each of `combined`'s trackers (the first is the reference of the differences),
-/// from `blocks[t][s]`, tracker `t`'s block metrics of sequence `s`.
+/// Intervals for several trackers (or `tnt tune`'s points), the first the reference of the
+/// differences ([`Intervals::draw`]).
 pub struct Intervals {
     /// The whole-selection value of each metric, per tracker.
     pub points: Vec<Vec<f64>>,
@@ -260,6 +265,37 @@ impl Intervals {
         out
     }
 
+    /// The CSV columns the intervals add (fractions): per metric `M_lo`, `M_hi`, then the
+    /// difference from the first row's tracker or point, `dM`, `dM_lo`, `dM_hi`, `dM_above`.
+    pub fn csv_header() -> String {
+        let mut out = String::new();
+        for (m, _) in METRICS {
+            let _ = write!(out, ",{m}_lo,{m}_hi");
+        }
+        for (m, _) in METRICS {
+            let _ = write!(out, ",d{m},d{m}_lo,d{m}_hi,d{m}_above");
+        }
+        out
+    }
+
+    /// The CSV cells of [`Intervals::csv_header`] for tracker (point) `t`; with `None`, as many
+    /// empty cells (a sequence's row).
+    pub fn csv_cells(&self, t: Option<usize>) -> String {
+        let Some(t) = t else {
+            return ",".repeat(6 * METRICS.len());
+        };
+        let s = &self.spreads[t];
+        let mut out = String::new();
+        for v in &s.value {
+            let _ = write!(out, ",{},{}", v.lo, v.hi);
+        }
+        for (m, d) in s.diff.iter().enumerate() {
+            let at = self.points[t][m] - self.points[0][m];
+            let _ = write!(out, ",{at},{},{},{}", d.lo, d.hi, s.above[m]);
+        }
+        out
+    }
+
     /// The intervals as JSON (fractions): how they were drawn, and per tracker and metric the
     /// value, its interval and its difference from the first tracker.
     pub fn json(&self, names: &[String]) -> Json {
@@ -304,39 +340,6 @@ fn end_line(out: &mut String) {
     let keep = out.trim_end_matches(' ').len();
     out.truncate(keep);
     out.push('\n');
-}
-
-impl Intervals {
-    /// The CSV columns the intervals add (fractions): per metric `M_lo`, `M_hi`, then the
-    /// difference from the first row's tracker or point, `dM`, `dM_lo`, `dM_hi`, `dM_above`.
-    pub fn csv_header() -> String {
-        let mut out = String::new();
-        for (m, _) in METRICS {
-            let _ = write!(out, ",{m}_lo,{m}_hi");
-        }
-        for (m, _) in METRICS {
-            let _ = write!(out, ",d{m},d{m}_lo,d{m}_hi,d{m}_above");
-        }
-        out
-    }
-
-    /// The CSV cells of [`Intervals::csv_header`] for tracker (point) `t`; with `None`, as many
-    /// empty cells (a sequence's row).
-    pub fn csv_cells(&self, t: Option<usize>) -> String {
-        let Some(t) = t else {
-            return ",".repeat(6 * METRICS.len());
-        };
-        let s = &self.spreads[t];
-        let mut out = String::new();
-        for v in &s.value {
-            let _ = write!(out, ",{},{}", v.lo, v.hi);
-        }
-        for (m, d) in s.diff.iter().enumerate() {
-            let at = self.points[t][m] - self.points[0][m];
-            let _ = write!(out, ",{at},{},{},{}", d.lo, d.hi, s.above[m]);
-        }
-        out
-    }
 }
 
 /// `v [lo, hi]` in percentages with two decimals.
