@@ -128,10 +128,7 @@ fn gt_root(gt: &Path) -> Result<PathBuf> {
 
 /// Runs `tnt eval`.
 pub fn run(a: EvalArgs) -> Result<()> {
-    if a.bootstrap.is_none() && !a.blocks.is_default() {
-        bail!("--block-frames, --level, --bootstrap-seed and --resample belong to --bootstrap");
-    }
-    a.blocks.check()?;
+    a.blocks.check(a.bootstrap.is_some(), "--bootstrap")?;
     if a.bootstrap.is_some() && a.protocol == Protocol::Motmetrics {
         bail!("--bootstrap belongs to the TrackEval protocol");
     }
@@ -193,7 +190,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         };
         return emit(a.out.as_deref(), &text);
     }
-    let results = tnt_mot::evaluate(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
+    let mut results = tnt_mot::evaluate(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
     bar.finish_and_clear();
     for r in &results {
         for s in &r.sequences {
@@ -204,12 +201,13 @@ pub fn run(a: EvalArgs) -> Result<()> {
     }
     let intervals = match a.bootstrap {
         Some(n) => {
+            // The blocks are moved out: no report reads them.
             let blocks: Vec<Vec<Vec<tnt_mot::Metrics>>> = results
-                .iter()
+                .iter_mut()
                 .map(|r| {
                     r.sequences
-                        .iter()
-                        .map(|s| a.blocks.units(&s.metrics, s.blocks.clone()))
+                        .iter_mut()
+                        .map(|s| a.blocks.units(&s.metrics, std::mem::take(&mut s.blocks)))
                         .collect()
                 })
                 .collect();

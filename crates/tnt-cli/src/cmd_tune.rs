@@ -279,10 +279,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
              to --refit"
         );
     }
-    if a.ci.is_none() && !a.blocks.is_default() {
-        bail!("--block-frames, --level, --bootstrap-seed and --resample belong to --ci");
-    }
-    a.blocks.check()?;
+    a.blocks.check(a.ci.is_some(), "--ci")?;
     if a.refit && a.model.is_some() {
         bail!("--model gives every point one edge model; --refit fits one per fold instead");
     }

@@ -46,7 +46,7 @@ pub enum Resample {
 
 impl BlockArgs {
     /// Whether every option has its default (so that they can be refused without a bootstrap).
-    pub fn is_default(&self) -> bool {
+    fn is_default(&self) -> bool {
         self.block_frames == BLOCK_FRAMES
             && self.level == LEVEL
             && self.seed == 0
@@ -68,8 +68,13 @@ impl BlockArgs {
         }
     }
 
-    /// Refuses a block length given with whole-sequence resampling, where it means nothing.
-    pub fn check(&self) -> Result<()> {
+    /// Refuses these options when no bootstrap is asked for (`enabled` false; `flag` is the option
+    /// that asks for one), and a block length given with whole-sequence resampling, where it
+    /// means nothing.
+    pub fn check(&self, enabled: bool, flag: &str) -> Result<()> {
+        if !enabled && !self.is_default() {
+            bail!("--block-frames, --level, --bootstrap-seed and --resample belong to {flag}");
+        }
         if self.resample == Resample::Sequences && self.block_frames != BLOCK_FRAMES {
             bail!("--block-frames belongs to --resample blocks");
         }

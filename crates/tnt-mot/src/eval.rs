@@ -154,21 +154,28 @@ pub fn eval_records(
     };
     let metrics = score(&g, &trk, n)?;
     let blocks = match opts.block_frames {
-        Some(k) => block_ranges(n, k)
-            .into_iter()
-            .map(|(b0, b1)| {
-                let gb = crate::records::gt_window(&g, b0, b1);
-                let tb: Vec<TrackRecord> = trk
-                    .iter()
-                    .filter(|r| r.frame >= b0 && r.frame <= b1)
-                    .map(|r| TrackRecord {
-                        frame: r.frame - (b0 - 1),
-                        ..*r
-                    })
-                    .collect();
-                score(&gb, &tb, b1 - b0 + 1)
-            })
-            .collect::<Result<Vec<_>>>()?,
+        Some(k) => {
+            // Every record goes to its block in one pass, renumbered from the block's first frame.
+            let ranges = block_ranges(n, k);
+            let at = |frame: u32| (((frame - 1) / k.max(1)) as usize).min(ranges.len() - 1);
+            let mut gb: Vec<Vec<GtRecord>> = vec![Vec::new(); ranges.len()];
+            for r in &g {
+                let b = at(r.frame);
+                let frame = r.frame - (ranges[b].0 - 1);
+                gb[b].push(GtRecord { frame, ..*r });
+            }
+            let mut tb: Vec<Vec<TrackRecord>> = vec![Vec::new(); ranges.len()];
+            for r in &trk {
+                let b = at(r.frame);
+                let frame = r.frame - (ranges[b].0 - 1);
+                tb[b].push(TrackRecord { frame, ..*r });
+            }
+            ranges
+                .iter()
+                .zip(gb.iter().zip(&tb))
+                .map(|(&(b0, b1), (g, t))| score(g, t, b1 - b0 + 1))
+                .collect::<Result<Vec<_>>>()?
+        }
         None => Vec::new(),
     };
     Ok(SeqResult {
