@@ -74,7 +74,32 @@ pub fn open(spec: DeviceSpec) -> Result<Device> {
 
 #[cfg(feature = "cuda")]
 fn cuda(index: usize) -> Result<Device> {
+    driver_loads()
+        .map_err(|why| NnError::Device(format!("device cuda:{index} is not usable: {why}")))?;
     Ok(Device::cuda(index))
+}
+
+/// Checks that the NVIDIA driver library loads, so that a machine without a driver gets that
+/// reason, not a failure on the CUDA backend's device thread.
+#[cfg(feature = "cuda")]
+fn driver_loads() -> std::result::Result<(), String> {
+    const NAMES: &[&str] = if cfg!(windows) {
+        &["nvcuda.dll"]
+    } else {
+        &["libcuda.so.1", "libcuda.so"]
+    };
+    for name in NAMES {
+        // SAFETY: this runs the driver library's initialisers, as the CUDA backend does when it
+        // loads the same library a moment later; nothing is called from it here.
+        if unsafe { libloading::Library::new(name) }.is_ok() {
+            return Ok(());
+        }
+    }
+    Err(format!(
+        "the NVIDIA driver library ({}) could not be loaded: is an NVIDIA driver installed, and \
+         on the loader's path (LD_LIBRARY_PATH)?",
+        NAMES[0]
+    ))
 }
 
 #[cfg(not(feature = "cuda"))]
@@ -137,6 +162,22 @@ mod tests {
         if !CUDA_BUILT {
             let e = open(DeviceSpec::Cuda(0)).unwrap_err().to_string();
             assert!(e.contains("--features cuda"), "{e}");
+        }
+    }
+
+    #[cfg(feature = "cuda")]
+    #[test]
+    fn cuda_opens_or_names_the_missing_driver() {
+        // On a machine with an NVIDIA driver the probe must pass; without one the error must say so.
+        match open(DeviceSpec::Cuda(0)) {
+            Ok(_) => assert!(driver_loads().is_ok()),
+            Err(e) => {
+                let e = e.to_string();
+                assert!(e.contains("cuda:0"), "{e}");
+                if driver_loads().is_err() {
+                    assert!(e.contains("libcuda.so.1") && e.contains("driver"), "{e}");
+                }
+            }
         }
     }
 }
