@@ -35,6 +35,8 @@ mod error;
 mod io;
 mod model;
 mod projection;
+#[cfg(feature = "cuda")]
+pub mod ptx;
 mod rng;
 mod scorer;
 mod train;
