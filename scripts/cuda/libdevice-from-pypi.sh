@@ -13,8 +13,6 @@ WORK="$(mktemp -d)"
 trap 'rm -rf "$WORK"' EXIT
 python3 -m venv "$WORK/venv"
 "$WORK/venv/bin/pip" download -q "nvidia-cuda-nvcc-cu12==$VERSION" --no-deps -d "$WORK/wheel"
-mkdir -p "$DIR/nvvm/libdevice"
-[ "${WITH_PTXAS:-0}" = 1 ] && mkdir -p "$DIR/bin"
 python3 - "$WORK/wheel" "$DIR" "${WITH_PTXAS:-0}" <<'PY'
 import os, sys, zipfile
 wheel_dir, root, with_ptxas = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
@@ -26,6 +24,7 @@ with zipfile.ZipFile(os.path.join(wheel_dir, name)) as z:
     for member, dest, mode in members:
         data = z.read(member)
         dest = os.path.join(root, dest)
+        os.makedirs(os.path.dirname(dest), exist_ok=True)
         tmp = dest + ".tmp"
         with open(tmp, "wb") as f:
             f.write(data)

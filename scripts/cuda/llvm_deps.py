@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Print LLVM's static component libraries in link order (each before what it needs), read from an
 LLVM install's LLVMExports.cmake. Used by tracel-llvm-from-debian.sh to answer `llvm-config --libs`."""
+import os
 import re
 import sys
 
@@ -11,7 +12,6 @@ for name, body in re.findall(r'set_target_properties\((LLVM\w+) PROPERTIES\n\s*I
     deps[name] = [d for d in body.split(";") if d.startswith("LLVM")]
 for name in re.findall(r'add_library\((LLVM\w+) STATIC IMPORTED\)', text):
     deps.setdefault(name, [])
-import os
 deps = {k: [d for d in v if d in deps] for k, v in deps.items() if os.path.exists(f"{libdir}/lib{k}.a")}
 # Depth-first post-order on the reversed graph: a library is printed only after everything that
 # needs it has been printed.

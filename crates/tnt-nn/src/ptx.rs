@@ -15,7 +15,7 @@ use std::ffi::CStr;
 use std::sync::Arc;
 
 /// The CUDA driver version whose newest PTX the check emits (12.8: a driver this new or newer loads it).
-pub const DRIVER_VERSION: i32 = 12080;
+const DRIVER_VERSION: i32 = 12080;
 
 /// The edge cost of one pair from TrackletNet's two logits [same, different]: p =
 /// softmax(logits)[0], cost = ln((1 - p) / p).
