@@ -15,12 +15,22 @@ use crate::weights::{ReidWeights, DIM};
 /// Crops per network batch by default.
 pub const DEFAULT_BATCH: usize = 64;
 
-/// The re-ID network with its batch size and weight fingerprint. On CPUs with AVX-512 BF16 it runs
-/// the bf16 [`crate::FastNet`] unless the burn network is asked for (`TNT_REID_BACKEND=burn`).
+/// A native CPU network that runs in place of burn's.
+#[cfg(target_arch = "x86_64")]
+enum CpuNet {
+    /// bf16 on AVX-512 BF16.
+    Bf16(crate::fast::FastNet),
+    /// fp32 on AVX2 + FMA.
+    Fp32(crate::fast32::Fp32Net),
+}
+
+/// The re-ID network with its batch size and weight fingerprint. On the CPU it runs the bf16
+/// [`crate::FastNet`] where the CPU has AVX-512 BF16, else the fp32 [`crate::Fp32Net`] where it has
+/// AVX2 and FMA, unless the burn network is asked for (`TNT_REID_BACKEND=burn`).
 pub struct Embedder {
     net: ReidNet,
     #[cfg(target_arch = "x86_64")]
-    fast: Option<crate::fast::FastNet>,
+    fast: Option<CpuNet>,
     /// Crops per forward pass.
     pub batch: usize,
     fingerprint: u64,
@@ -44,22 +54,22 @@ pub fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
 }
 
 impl Embedder {
-    /// An embedder for `weights` on `device` (the bf16 CPU network when available, unless
+    /// An embedder for `weights` on `device` (a native CPU network when available, unless
     /// `TNT_REID_BACKEND=burn`).
     pub fn new(weights: &ReidWeights, device: &burn::tensor::Device) -> Embedder {
         let burn_only = std::env::var("TNT_REID_BACKEND").is_ok_and(|v| v == "burn");
         Self::with_backend(weights, device, !burn_only)
     }
 
-    /// An embedder that uses the bf16 CPU network if `fast`, `device` is the CPU and the CPU
-    /// supports it, else burn on `device`.
+    /// An embedder that uses a native CPU network (bf16 on AVX-512 BF16, else fp32 on AVX2 + FMA) if
+    /// `fast`, `device` is the CPU and the CPU supports one, else burn on `device`.
     pub fn with_backend(
         weights: &ReidWeights,
         device: &burn::tensor::Device,
         fast: bool,
     ) -> Embedder {
         let fast = fast && *device == crate::cpu_device();
-        // The bf16 network exists only on x86_64; elsewhere `fast` has nothing to pick.
+        // The native networks exist only on x86_64; elsewhere `fast` has nothing to pick.
         #[cfg(not(target_arch = "x86_64"))]
         let _ = fast;
         Embedder {
@@ -67,6 +77,8 @@ impl Embedder {
             #[cfg(target_arch = "x86_64")]
             fast: if fast {
                 crate::fast::FastNet::new(weights)
+                    .map(CpuNet::Bf16)
+                    .or_else(|| crate::fast32::Fp32Net::new(weights).map(CpuNet::Fp32))
             } else {
                 None
             },
@@ -75,18 +87,25 @@ impl Embedder {
         }
     }
 
-    /// Which network runs: `"bf16-avx512"` or `"burn"`.
+    /// Which network runs: `"bf16-avx512"`, `"fp32-avx2"` or `"burn"`.
     pub fn backend(&self) -> &'static str {
         #[cfg(target_arch = "x86_64")]
-        if self.fast.is_some() {
-            return "bf16-avx512";
+        match self.fast {
+            Some(CpuNet::Bf16(_)) => return "bf16-avx512",
+            Some(CpuNet::Fp32(_)) => return "fp32-avx2",
+            None => {}
         }
         "burn"
     }
 
     /// A fingerprint of the weights and the numerics (part of the cache key).
     fn key(&self) -> u64 {
-        self.fingerprint ^ u64::from(self.backend() != "burn")
+        let numerics = match self.backend() {
+            "burn" => 0,
+            "bf16-avx512" => 1,
+            _ => 2,
+        };
+        self.fingerprint ^ numerics
     }
 
     /// Embeds `crops.len() / CROP_LEN` normalised crops in batches: `n x 512`.
@@ -96,9 +115,16 @@ impl Embedder {
         for chunk in crops.chunks(self.batch.max(1) * CROP_LEN) {
             let k = chunk.len() / CROP_LEN;
             #[cfg(target_arch = "x86_64")]
-            if let Some(f) = &self.fast {
-                out.extend(f.embed(chunk, k));
-                continue;
+            match &self.fast {
+                Some(CpuNet::Bf16(f)) => {
+                    out.extend(f.embed(chunk, k));
+                    continue;
+                }
+                Some(CpuNet::Fp32(f)) => {
+                    out.extend(f.embed(chunk, k));
+                    continue;
+                }
+                None => {}
             }
             out.extend(self.net.embed(chunk, k));
         }

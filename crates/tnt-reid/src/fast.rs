@@ -68,11 +68,15 @@ impl Packed {
 }
 
 /// Channel-last activations of `n` images.
-struct Act {
-    h: usize,
-    w: usize,
-    c: usize,
-    data: Vec<f32>,
+pub(crate) struct Act {
+    /// Height.
+    pub(crate) h: usize,
+    /// Width.
+    pub(crate) w: usize,
+    /// Channels.
+    pub(crate) c: usize,
+    /// `n x h x w x c` values.
+    pub(crate) data: Vec<f32>,
 }
 
 /// The kernel: `acc[r][..] = sum_p a[r][p] * w[p][..]` for MR rows (row stride `lda` pairs) and NR
@@ -128,6 +132,69 @@ unsafe fn kernel(
         }
         _mm512_storeu_ps(o, v0);
         _mm512_storeu_ps(o.add(16), v1);
+    }
+}
+
+/// A micro-kernel: `k` multiply-add steps over MR rows of A (row stride `lda`) and one tile of NR
+/// output channels, then bias, the residual rows (if not null) and ReLU (if asked), stored for the
+/// first `rows` rows (output stride `ldo`).
+pub(crate) type Kernel<A, W> = unsafe fn(
+    usize,
+    *const A,
+    usize,
+    *const W,
+    *const f32,
+    *mut f32,
+    usize,
+    usize,
+    *const f32,
+    bool,
+);
+
+/// One parallel chunk of a convolution's GEMM: `kernel` over every NR-channel weight tile of `w`
+/// and every MR-row block of the chunk's `rows` im2col rows `a` (`k` units each), into `out`
+/// (`rows x cout`), with the residual rows of `res` from row `m0` on.
+///
+/// # Safety
+/// `kernel` must be runnable on this CPU, `a` must hold `rows * k` units, `w` `cout / nr` tiles of
+/// `k * nr`, `bias` `cout` values, `out` `rows * cout` and `res`, if given, rows `m0..m0 + rows`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn chunk_gemm<A, W>(
+    kernel: Kernel<A, W>,
+    (mr, nr): (usize, usize),
+    k: usize,
+    a: &[A],
+    rows: usize,
+    w: &[W],
+    bias: &[f32],
+    out: &mut [f32],
+    cout: usize,
+    res: Option<&Act>,
+    m0: usize,
+    relu: bool,
+) {
+    for t in 0..cout / nr {
+        let wt = &w[t * k * nr..(t + 1) * k * nr];
+        for r0 in (0..rows).step_by(mr) {
+            // SAFETY: the kernel reads rows r0..r0+mr (clamped to `rows`) of `a` and one weight
+            // tile, and writes min(mr, rows - r0) rows of `out` (the caller's sizes).
+            unsafe {
+                kernel(
+                    k,
+                    a.as_ptr().add(r0 * k),
+                    k,
+                    wt.as_ptr(),
+                    bias.as_ptr().add(t * nr),
+                    out.as_mut_ptr().add(r0 * cout + t * nr),
+                    cout,
+                    (rows - r0).min(mr),
+                    res.map_or(std::ptr::null(), |r| {
+                        r.data.as_ptr().add((m0 + r0) * cout + t * nr)
+                    }),
+                    relu,
+                );
+            }
+        }
     }
 }
 
@@ -207,30 +274,24 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
                     }
                 }
             }
-            for t in 0..cout / NR {
-                let wt = &pc.w[t * kpairs * NR..(t + 1) * kpairs * NR];
-                for r0 in (0..rows).step_by(MR) {
-                    // SAFETY: FastNet is only built when the CPU has avx512f and avx512bf16; the
-                    // kernel reads rows r0..r0+MR (clamped to `rows`) of `a`, one weight tile, and
-                    // writes min(MR, rows - r0) rows of `out_chunk`.
-                    unsafe {
-                        kernel(
-                            kpairs,
-                            a.as_ptr().add(r0 * kpairs),
-                            kpairs,
-                            wt.as_ptr(),
-                            pc.bias.as_ptr().add(t * NR),
-                            out_chunk.as_mut_ptr().add(r0 * cout + t * NR),
-                            cout,
-                            (rows - r0).min(MR),
-                            res.map_or(std::ptr::null(), |r| {
-                                r.data.as_ptr().add((m0 + r0) * cout + t * NR)
-                            }),
-                            relu,
-                        );
-                    }
-                }
-            }
+            // SAFETY: FastNet is only built when the CPU has avx512f and avx512bf16; `a` holds
+            // `rows` rows of `kpairs` units and `pc.w` whole tiles of `kpairs * NR`.
+            unsafe {
+                chunk_gemm(
+                    kernel,
+                    (MR, NR),
+                    kpairs,
+                    &a,
+                    rows,
+                    &pc.w,
+                    &pc.bias,
+                    out_chunk,
+                    cout,
+                    res,
+                    m0,
+                    relu,
+                )
+            };
         });
     Act {
         h: ho,
@@ -296,47 +357,61 @@ impl FastNet {
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
-        let plane = CROP_H * CROP_W;
-        assert_eq!(crops.len(), n * 3 * plane, "crop buffer size");
-        if n == 0 {
-            return Vec::new();
-        }
-        // Channel-major to channel-last.
-        let mut data = vec![0.0f32; n * plane * 3];
-        data.par_chunks_mut(plane * 3)
-            .zip(crops.par_chunks(plane * 3))
-            .for_each(|(d, c)| {
-                for px in 0..plane {
-                    for ch in 0..3 {
-                        d[px * 3 + ch] = c[ch * plane + px];
-                    }
-                }
-            });
-        let x = Act {
-            h: CROP_H,
-            w: CROP_W,
-            c: 3,
-            data,
-        };
-        let x = conv(&x, n, &self.stem, None, true);
-        let mut x = maxpool3s2(&x, n);
-        for b in &self.blocks {
-            let y = conv(&x, n, &b.conv1, None, true);
-            let s = b.down.as_ref().map(|d| conv(&x, n, d, None, false));
-            x = conv(&y, n, &b.conv2, Some(s.as_ref().unwrap_or(&x)), true);
-        }
-        // Global average pool and L2 normalisation.
-        let hw = x.h * x.w;
-        let mut out = vec![0.0f32; n * DIM];
-        for img in 0..n {
-            let o = &mut out[img * DIM..(img + 1) * DIM];
-            for px in 0..hw {
-                let src = &x.data[(img * hw + px) * x.c..][..x.c];
-                o.iter_mut().zip(src).for_each(|(a, &b)| *a += b);
-            }
-            let norm = o.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
-            o.iter_mut().for_each(|v| *v /= norm);
-        }
-        out
+        forward(&self.stem, &self.blocks, crops, n, conv)
     }
+}
+
+/// The network's forward pass with `conv` (convolution + bias, + residual if given, then ReLU if
+/// asked) for each layer: channel-last input, stem, max pool, residual blocks, global average pool
+/// and L2 normalisation. `n` normalised crops (`n x 3 x 128 x 64`, channel-major) in, `n x 512`
+/// out.
+pub(crate) fn forward<P>(
+    stem: &P,
+    blocks: &[Block<P>],
+    crops: &[f32],
+    n: usize,
+    conv: impl Fn(&Act, usize, &P, Option<&Act>, bool) -> Act,
+) -> Vec<f32> {
+    let plane = CROP_H * CROP_W;
+    assert_eq!(crops.len(), n * 3 * plane, "crop buffer size");
+    if n == 0 {
+        return Vec::new();
+    }
+    // Channel-major to channel-last.
+    let mut data = vec![0.0f32; n * plane * 3];
+    data.par_chunks_mut(plane * 3)
+        .zip(crops.par_chunks(plane * 3))
+        .for_each(|(d, c)| {
+            for px in 0..plane {
+                for ch in 0..3 {
+                    d[px * 3 + ch] = c[ch * plane + px];
+                }
+            }
+        });
+    let x = Act {
+        h: CROP_H,
+        w: CROP_W,
+        c: 3,
+        data,
+    };
+    let x = conv(&x, n, stem, None, true);
+    let mut x = maxpool3s2(&x, n);
+    for b in blocks {
+        let y = conv(&x, n, &b.conv1, None, true);
+        let s = b.down.as_ref().map(|d| conv(&x, n, d, None, false));
+        x = conv(&y, n, &b.conv2, Some(s.as_ref().unwrap_or(&x)), true);
+    }
+    // Global average pool and L2 normalisation.
+    let hw = x.h * x.w;
+    let mut out = vec![0.0f32; n * DIM];
+    for img in 0..n {
+        let o = &mut out[img * DIM..(img + 1) * DIM];
+        for px in 0..hw {
+            let src = &x.data[(img * hw + px) * x.c..][..x.c];
+            o.iter_mut().zip(src).for_each(|(a, &b)| *a += b);
+        }
+        let norm = o.iter().map(|v| v * v).sum::<f32>().sqrt().max(1e-12);
+        o.iter_mut().for_each(|v| *v /= norm);
+    }
+    out
 }

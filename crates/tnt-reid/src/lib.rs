@@ -16,6 +16,8 @@ mod embed;
 mod error;
 #[cfg(target_arch = "x86_64")]
 mod fast;
+#[cfg(target_arch = "x86_64")]
+mod fast32;
 mod net;
 mod weights;
 
@@ -23,6 +25,8 @@ pub use embed::{decode, has_images, Embedder, DEFAULT_BATCH};
 pub use error::{ReidError, Result};
 #[cfg(target_arch = "x86_64")]
 pub use fast::FastNet;
+#[cfg(target_arch = "x86_64")]
+pub use fast32::Fp32Net;
 pub use net::ReidNet;
 pub use weights::{
     blocks, conv_list, flops_per_crop, torch_tensors, Block, BlockSpec, ConvSpec, ConvWeights,

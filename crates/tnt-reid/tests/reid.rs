@@ -151,9 +151,15 @@ fn embeddings_agree_with_the_numpy_oracle_on_real_crops() {
     assert_eq!(burn.backend(), "burn");
     let ours = burn.embed_crops(&crops);
     assert_eq!(ours.len(), n * DIM);
-    // The bf16 CPU network, where this CPU has AVX-512 BF16 (it must stay within cosine 0.999).
+    // The native CPU network: bf16 where this CPU has AVX-512 BF16 (it must stay within cosine
+    // 0.999), else fp32 where it has AVX2 and FMA (within 0.9999, as burn's fp32).
     let fast = Embedder::with_backend(&w, &dev, true);
     let fast_emb = (fast.backend() != "burn").then(|| fast.embed_crops(&crops));
+    let fast_floor = if fast.backend() == "bf16-avx512" {
+        0.999
+    } else {
+        0.9999
+    };
     // The oracle reads the checkpoint's raw, unfolded tensors.
     let dir = tempfile::tempdir().unwrap();
     let raw = tnt_reid::torch_tensors(&checkpoint()).unwrap();
@@ -218,15 +224,47 @@ fn embeddings_agree_with_the_numpy_oracle_on_real_crops() {
             .map(|i| cosine(&f[i * DIM..(i + 1) * DIM], &theirs[i * DIM..(i + 1) * DIM]))
             .fold(1.0f64, f64::min);
         assert!(
-            worst >= 0.999,
-            "worst cosine of the bf16 network to the NumPy oracle {worst}"
+            worst >= fast_floor,
+            "worst cosine of the {} network to the NumPy oracle {worst}",
+            fast.backend()
         );
     } else {
-        eprintln!("note: this CPU lacks AVX-512 BF16; only the burn network was checked");
+        eprintln!(
+            "note: this CPU lacks AVX-512 BF16 and AVX2 + FMA; only the burn network was checked"
+        );
     }
     // And the embeddings are informative: different people are not all the same vector.
     let c01 = cosine(&ours[..DIM], &ours[DIM..2 * DIM]);
     assert!(c01 < 0.99, "two different crops embed alike: {c01}");
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_fp32_network_matches_burn_for_any_batch_size() {
+    let w = weights();
+    let Some(net) = tnt_reid::Fp32Net::new(&w) else {
+        eprintln!("note: this CPU lacks AVX2 + FMA; the fp32 network was not checked");
+        return;
+    };
+    let crops = real_crops(10);
+    let n = crops.len() / CROP_LEN;
+    let burn = Embedder::with_backend(&w, &tnt_reid::cpu_device(), false).embed_crops(&crops);
+    let all = net.embed(&crops, n);
+    assert_eq!(all.len(), n * DIM);
+    for i in 0..n {
+        let c = cosine(&all[i * DIM..(i + 1) * DIM], &burn[i * DIM..(i + 1) * DIM]);
+        assert!(c >= 0.99999, "crop {i}: cosine {c} to burn");
+    }
+    // One crop alone, and three (rows that do not fill the 6-row kernel), give the same vectors as
+    // the whole batch: each output pixel's sums run in the same order whatever the batch.
+    for k in [1, 3] {
+        assert_eq!(
+            net.embed(&crops[..k * CROP_LEN], k),
+            all[..k * DIM],
+            "{k} crops"
+        );
+    }
+    assert!(net.embed(&[], 0).is_empty());
 }
 
 fn mini_seq(dir: &Path, det: &str) -> tnt_mot::SeqDir {

@@ -1,0 +1,195 @@
+//! A fast fp32 CPU forward pass of the re-ID network for x86-64 with AVX2 and FMA, the CPUs
+//! without AVX-512 BF16: every convolution is an im2col GEMM in fp32, multiplied with
+//! `vfmadd231ps` by a 6 x 16 micro-kernel (12 accumulator registers), activations channel-last, as
+//! in [`crate::fast`]. Embeddings agree with the fp32 burn network to rounding (checked by the
+//! tests). [`Fp32Net::new`] returns `None` on CPUs without the instructions.
+
+use rayon::prelude::*;
+
+use crate::fast::{chunk_gemm, forward, Act};
+use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights};
+
+/// Output pixels per micro-kernel call.
+const MR: usize = 6;
+/// Output channels per micro-kernel call (two 8-lane registers).
+const NR: usize = 16;
+
+/// A convolution packed for the kernel: weights `[cout / NR][k][NR]`, k = (ky, kx, c) as im2col
+/// writes rows.
+struct Packed {
+    spec: ConvSpec,
+    k: usize,
+    w: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+impl Packed {
+    fn new(c: &ConvWeights) -> Packed {
+        let s = c.spec;
+        assert_eq!(s.cout % NR, 0, "output channels must be a multiple of {NR}");
+        let k = s.k * s.k * s.cin;
+        let tiles = s.cout / NR;
+        let mut w = vec![0.0f32; tiles * k * NR];
+        for t in 0..tiles {
+            for kk in 0..k {
+                let (tap, ci) = (kk / s.cin, kk % s.cin);
+                let (ky, kx) = (tap / s.k, tap % s.k);
+                for j in 0..NR {
+                    let o = t * NR + j;
+                    w[(t * k + kk) * NR + j] = c.weight[((o * s.cin + ci) * s.k + ky) * s.k + kx];
+                }
+            }
+        }
+        Packed {
+            spec: s,
+            k,
+            w,
+            bias: c.bias.clone(),
+        }
+    }
+}
+
+/// The kernel: `acc[r][..] = sum_p a[r][p] * w[p][..]` for MR rows (row stride `lda`) and NR
+/// channels, written to `out` rows (stride `ldo`) with bias and, if not null, the residual rows
+/// `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows.
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel(
+    k: usize,
+    a: *const f32,
+    lda: usize,
+    w: *const f32,
+    bias: *const f32,
+    out: *mut f32,
+    ldo: usize,
+    rows: usize,
+    res: *const f32,
+    relu: bool,
+) {
+    use std::arch::x86_64::*;
+    let mut acc = [[_mm256_setzero_ps(); 2]; MR];
+    let mut rp = [a; MR];
+    for (r, p) in rp.iter_mut().enumerate() {
+        // Rows past `rows` re-read the last valid row; their results are not stored.
+        *p = a.add(r.min(rows - 1) * lda);
+    }
+    for p in 0..k {
+        let w0 = _mm256_loadu_ps(w.add(p * NR));
+        let w1 = _mm256_loadu_ps(w.add(p * NR + 8));
+        for (accr, ap) in acc.iter_mut().zip(&rp) {
+            let x = _mm256_broadcast_ss(&*ap.add(p));
+            accr[0] = _mm256_fmadd_ps(x, w0, accr[0]);
+            accr[1] = _mm256_fmadd_ps(x, w1, accr[1]);
+        }
+    }
+    let b0 = _mm256_loadu_ps(bias);
+    let b1 = _mm256_loadu_ps(bias.add(8));
+    let zero = _mm256_setzero_ps();
+    for (r, accr) in acc.iter().enumerate().take(rows) {
+        let o = out.add(r * ldo);
+        let mut v0 = _mm256_add_ps(accr[0], b0);
+        let mut v1 = _mm256_add_ps(accr[1], b1);
+        if !res.is_null() {
+            v0 = _mm256_add_ps(v0, _mm256_loadu_ps(res.add(r * ldo)));
+            v1 = _mm256_add_ps(v1, _mm256_loadu_ps(res.add(r * ldo + 8)));
+        }
+        if relu {
+            v0 = _mm256_max_ps(v0, zero);
+            v1 = _mm256_max_ps(v1, zero);
+        }
+        _mm256_storeu_ps(o, v0);
+        _mm256_storeu_ps(o.add(8), v1);
+    }
+}
+
+/// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (channel-last f32) by `pc`;
+/// output channel-last f32.
+fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
+    let s = pc.spec;
+    let (ho, wo) = (
+        (x.h + 2 * s.pad() - s.k) / s.stride + 1,
+        (x.w + 2 * s.pad() - s.k) / s.stride + 1,
+    );
+    let m = n * ho * wo;
+    let (cout, k, c) = (s.cout, pc.k, x.c);
+    let mut out = vec![0.0f32; m * cout];
+    // Rows per parallel chunk: about 256 KB of A, a multiple of MR.
+    let chunk_rows = ((256 * 1024) / (k * MR * 4)).clamp(1, 128) * MR;
+    let pad = s.pad() as isize;
+    out.par_chunks_mut(chunk_rows * cout)
+        .enumerate()
+        .for_each(|(ci, out_chunk)| {
+            let m0 = ci * chunk_rows;
+            let rows = (m - m0).min(chunk_rows);
+            // im2col, row-major [row][k]; out-of-image taps stay zero.
+            let mut a = vec![0.0f32; rows * k];
+            for (r, arow) in a.chunks_exact_mut(k).enumerate() {
+                let mi = m0 + r;
+                let (img, rem) = (mi / (ho * wo), mi % (ho * wo));
+                let (oy, ox) = (rem / wo, rem % wo);
+                for ky in 0..s.k {
+                    let iy = (oy * s.stride + ky) as isize - pad;
+                    if iy < 0 || iy >= x.h as isize {
+                        continue;
+                    }
+                    for kx in 0..s.k {
+                        let ix = (ox * s.stride + kx) as isize - pad;
+                        if ix < 0 || ix >= x.w as isize {
+                            continue;
+                        }
+                        let px = (img * x.h + iy as usize) * x.w + ix as usize;
+                        let tap = ky * s.k + kx;
+                        arow[tap * c..(tap + 1) * c].copy_from_slice(&x.data[px * c..(px + 1) * c]);
+                    }
+                }
+            }
+            // SAFETY: Fp32Net is only built when the CPU has avx2 and fma; `a` holds `rows` rows
+            // of `k` values and `pc.w` whole tiles of `k * NR`.
+            unsafe {
+                chunk_gemm(
+                    kernel,
+                    (MR, NR),
+                    k,
+                    &a,
+                    rows,
+                    &pc.w,
+                    &pc.bias,
+                    out_chunk,
+                    cout,
+                    res,
+                    m0,
+                    relu,
+                )
+            };
+        });
+    Act {
+        h: ho,
+        w: wo,
+        c: cout,
+        data: out,
+    }
+}
+
+/// The re-ID network in fp32 on AVX2 + FMA (see the module docs).
+pub struct Fp32Net {
+    stem: Packed,
+    blocks: Vec<Block<Packed>>,
+}
+
+impl Fp32Net {
+    /// Packs the weights; `None` when this CPU lacks AVX2 or FMA.
+    pub fn new(w: &ReidWeights) -> Option<Fp32Net> {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            return None;
+        }
+        let (stem, blocks) = w.layers(Packed::new);
+        Some(Fp32Net { stem, blocks })
+    }
+
+    /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
+    pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
+        forward(&self.stem, &self.blocks, crops, n, conv)
+    }
+}
