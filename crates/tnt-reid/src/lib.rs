@@ -6,7 +6,8 @@
 //! projection shortcut; global average pooling; L2 normalisation). [`ReidWeights::from_torch`]
 //! imports the torch checkpoint (legacy `.t7` or zip `.pt`, read by `pytorch-reader`) and folds each
 //! batch norm into its convolution; the result is saved as safetensors. [`ReidNet`] runs it in burn
-//! (flex on the CPU, CUDA with the `cuda` feature). [`crop`] cuts and normalises detection crops,
+//! (flex on the CPU, CUDA with the `cuda` feature); on x86-64 CPUs [`FastNet`] (bf16, AVX-512 BF16)
+//! or [`Fp32Net`] (fp32, AVX2 + FMA) runs it natively instead. [`crop`] cuts and normalises detection crops,
 //! [`Embedder`] batches them across frames, and [`cache`] keeps a sequence's embeddings on disk.
 #![warn(missing_docs)]
 
