@@ -58,7 +58,7 @@ pub struct TrainArgs {
     /// Steps between learning-rate decays.
     #[arg(long, default_value_t = 2000)]
     pub decay_steps: usize,
-    /// Seed for the pair sampler, weights and dropout (a network file repeats byte for byte on the same kind of CPU; another instruction set, e.g. AVX2 against AVX-512, rounds differently and trains another network).
+    /// Seed for the pair sampler, weights and dropout (a network repeats byte for byte on the same kind of CPU, not across instruction sets).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Save a checkpoint and report validation every this many steps.

@@ -24,6 +24,25 @@ enum CpuNet {
     Fp32(crate::fast32::Fp32Net),
 }
 
+#[cfg(target_arch = "x86_64")]
+impl CpuNet {
+    /// The backend's name, as [`Embedder::backend`] reports it.
+    fn name(&self) -> &'static str {
+        match self {
+            CpuNet::Bf16(_) => "bf16-avx512",
+            CpuNet::Fp32(_) => "fp32-avx2",
+        }
+    }
+
+    /// Embeds `n` normalised crops: `n x 512`.
+    fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
+        match self {
+            CpuNet::Bf16(f) => f.embed(crops, n),
+            CpuNet::Fp32(f) => f.embed(crops, n),
+        }
+    }
+}
+
 /// The re-ID network with its batch size and weight fingerprint. On the CPU it runs the bf16
 /// [`crate::FastNet`] where the CPU has AVX-512 BF16, else the fp32 [`crate::Fp32Net`] where it has
 /// AVX2 and FMA, unless the burn network is asked for (`TNT_REID_BACKEND=burn`).
@@ -90,10 +109,8 @@ impl Embedder {
     /// Which network runs: `"bf16-avx512"`, `"fp32-avx2"` or `"burn"`.
     pub fn backend(&self) -> &'static str {
         #[cfg(target_arch = "x86_64")]
-        match self.fast {
-            Some(CpuNet::Bf16(_)) => return "bf16-avx512",
-            Some(CpuNet::Fp32(_)) => return "fp32-avx2",
-            None => {}
+        if let Some(f) = &self.fast {
+            return f.name();
         }
         "burn"
     }
@@ -115,16 +132,9 @@ impl Embedder {
         for chunk in crops.chunks(self.batch.max(1) * CROP_LEN) {
             let k = chunk.len() / CROP_LEN;
             #[cfg(target_arch = "x86_64")]
-            match &self.fast {
-                Some(CpuNet::Bf16(f)) => {
-                    out.extend(f.embed(chunk, k));
-                    continue;
-                }
-                Some(CpuNet::Fp32(f)) => {
-                    out.extend(f.embed(chunk, k));
-                    continue;
-                }
-                None => {}
+            if let Some(f) = &self.fast {
+                out.extend(f.embed(chunk, k));
+                continue;
             }
             out.extend(self.net.embed(chunk, k));
         }
