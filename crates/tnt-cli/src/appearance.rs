@@ -145,8 +145,10 @@ impl AppearanceArgs {
                 seqs.len()
             );
         }
+        let embedder = Embedder::new(&weights, &crate::device::get()?);
+        tracing::info!(network = embedder.backend(), model = %path.display(), "re-ID");
         Ok(Some(Appearance {
-            embedder: Embedder::new(&weights, &crate::device::get()?),
+            embedder,
             cache: self.cache(),
         }))
     }
