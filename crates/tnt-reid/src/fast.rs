@@ -136,6 +136,43 @@ unsafe fn kernel(
     }
 }
 
+/// Output height and width of convolution `s` on `x`.
+pub(crate) fn out_size(x: &Act, s: ConvSpec) -> (usize, usize) {
+    (
+        (x.h + 2 * s.pad() - s.k) / s.stride + 1,
+        (x.w + 2 * s.pad() - s.k) / s.stride + 1,
+    )
+}
+
+/// Calls `f(tap, pixel)` for every tap of convolution `s` at output row `mi` (image-major over an
+/// `ho x wo` output) that falls inside `x`: `tap` = ky * k + kx, `pixel` the input pixel's index.
+/// Taps in the zero padding are skipped.
+#[inline]
+pub(crate) fn taps(
+    x: &Act,
+    s: ConvSpec,
+    (ho, wo): (usize, usize),
+    mi: usize,
+    mut f: impl FnMut(usize, usize),
+) {
+    let pad = s.pad() as isize;
+    let (img, rem) = (mi / (ho * wo), mi % (ho * wo));
+    let (oy, ox) = (rem / wo, rem % wo);
+    for ky in 0..s.k {
+        let iy = (oy * s.stride + ky) as isize - pad;
+        if iy < 0 || iy >= x.h as isize {
+            continue;
+        }
+        for kx in 0..s.k {
+            let ix = (ox * s.stride + kx) as isize - pad;
+            if ix < 0 || ix >= x.w as isize {
+                continue;
+            }
+            f(ky * s.k + kx, (img * x.h + iy as usize) * x.w + ix as usize);
+        }
+    }
+}
+
 /// A micro-kernel: `k` multiply-add steps over MR rows of A (row stride `lda`) and one tile of NR
 /// output channels, then bias, the residual rows (if not null) and ReLU (if asked), stored for the
 /// first `rows` rows (output stride `ldo`).
@@ -203,10 +240,7 @@ pub(crate) unsafe fn chunk_gemm<A, W>(
 /// output channel-last f32.
 fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
     let s = pc.spec;
-    let (ho, wo) = (
-        (x.h + 2 * s.pad() - s.k) / s.stride + 1,
-        (x.w + 2 * s.pad() - s.k) / s.stride + 1,
-    );
+    let (ho, wo) = out_size(x, s);
     let m = n * ho * wo;
     let cout = s.cout;
     let mut out = vec![0.0f32; m * cout];
@@ -227,7 +261,6 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
     // Rows per parallel chunk: about 256 KB of A, a multiple of MR.
     let chunk_blocks = ((256 * 1024) / (kpairs * MR * 4)).clamp(1, 64);
     let chunk_rows = chunk_blocks * MR;
-    let pad = s.pad() as isize;
     out.par_chunks_mut(chunk_rows * cout)
         .enumerate()
         .for_each(|(ci, out_chunk)| {
@@ -241,34 +274,19 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
                 vec![0u16; 2 * kpairs]
             };
             for r in 0..rows {
-                let mi = m0 + r;
-                let (img, rem) = (mi / (ho * wo), mi % (ho * wo));
-                let (oy, ox) = (rem / wo, rem % wo);
                 let arow = &mut a[r * kpairs..(r + 1) * kpairs];
                 if !even {
                     tmp.iter_mut().for_each(|v| *v = 0);
                 }
-                for ky in 0..s.k {
-                    let iy = (oy * s.stride + ky) as isize - pad;
-                    if iy < 0 || iy >= x.h as isize {
-                        continue;
+                taps(x, s, (ho, wo), m0 + r, |tap, px| {
+                    if even {
+                        let h = x.c / 2;
+                        arow[tap * h..(tap + 1) * h].copy_from_slice(&xp[px * h..(px + 1) * h]);
+                    } else {
+                        tmp[tap * x.c..(tap + 1) * x.c]
+                            .copy_from_slice(&xs[px * x.c..(px + 1) * x.c]);
                     }
-                    for kx in 0..s.k {
-                        let ix = (ox * s.stride + kx) as isize - pad;
-                        if ix < 0 || ix >= x.w as isize {
-                            continue;
-                        }
-                        let px = (img * x.h + iy as usize) * x.w + ix as usize;
-                        let tap = ky * s.k + kx;
-                        if even {
-                            let h = x.c / 2;
-                            arow[tap * h..(tap + 1) * h].copy_from_slice(&xp[px * h..(px + 1) * h]);
-                        } else {
-                            tmp[tap * x.c..(tap + 1) * x.c]
-                                .copy_from_slice(&xs[px * x.c..(px + 1) * x.c]);
-                        }
-                    }
-                }
+                });
                 if !even {
                     for (p, v) in arow.iter_mut().enumerate() {
                         *v = tmp[2 * p] as u32 | (tmp[2 * p + 1] as u32) << 16;

@@ -6,7 +6,7 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{chunk_gemm, forward, Act};
+use crate::fast::{chunk_gemm, forward, out_size, taps, Act};
 use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights};
 
 /// Output pixels per micro-kernel call.
@@ -106,16 +106,12 @@ unsafe fn kernel(
 /// output channel-last f32.
 fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
     let s = pc.spec;
-    let (ho, wo) = (
-        (x.h + 2 * s.pad() - s.k) / s.stride + 1,
-        (x.w + 2 * s.pad() - s.k) / s.stride + 1,
-    );
+    let (ho, wo) = out_size(x, s);
     let m = n * ho * wo;
     let (cout, k, c) = (s.cout, pc.k, x.c);
     let mut out = vec![0.0f32; m * cout];
     // Rows per parallel chunk: about 256 KB of A, a multiple of MR.
     let chunk_rows = ((256 * 1024) / (k * MR * 4)).clamp(1, 128) * MR;
-    let pad = s.pad() as isize;
     out.par_chunks_mut(chunk_rows * cout)
         .enumerate()
         .for_each(|(ci, out_chunk)| {
@@ -124,24 +120,9 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
             // im2col, row-major [row][k]; out-of-image taps stay zero.
             let mut a = vec![0.0f32; rows * k];
             for (r, arow) in a.chunks_exact_mut(k).enumerate() {
-                let mi = m0 + r;
-                let (img, rem) = (mi / (ho * wo), mi % (ho * wo));
-                let (oy, ox) = (rem / wo, rem % wo);
-                for ky in 0..s.k {
-                    let iy = (oy * s.stride + ky) as isize - pad;
-                    if iy < 0 || iy >= x.h as isize {
-                        continue;
-                    }
-                    for kx in 0..s.k {
-                        let ix = (ox * s.stride + kx) as isize - pad;
-                        if ix < 0 || ix >= x.w as isize {
-                            continue;
-                        }
-                        let px = (img * x.h + iy as usize) * x.w + ix as usize;
-                        let tap = ky * s.k + kx;
-                        arow[tap * c..(tap + 1) * c].copy_from_slice(&x.data[px * c..(px + 1) * c]);
-                    }
-                }
+                taps(x, s, (ho, wo), m0 + r, |tap, px| {
+                    arow[tap * c..(tap + 1) * c].copy_from_slice(&x.data[px * c..(px + 1) * c]);
+                });
             }
             // SAFETY: Fp32Net is only built when the CPU has avx2 and fma; `a` holds `rows` rows
             // of `k` values and `pc.w` whole tiles of `k * NR`.
