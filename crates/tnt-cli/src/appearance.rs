@@ -163,32 +163,45 @@ pub struct Appearance {
 }
 
 impl Appearance {
-    /// The embeddings of `dets` (read from `det_path`) of `seq`, or `None` when it has no images.
+    /// The embeddings of `dets` (read from `det_path`) of `seq`, or `None` when it has no images:
+    /// every row, or only the rows `i` with `needed[i]` (zeros in the others, unless the cache
+    /// holds them).
     pub fn sequence(
         &self,
         seq: &SeqDir,
         det_path: &Path,
         dets: &[Detection],
+        needed: Option<&[bool]>,
     ) -> Result<Option<Embeddings>> {
         if !tnt_reid::has_images(seq) {
             return Ok(None);
         }
         let bar = crate::report::progress(
-            dets.len() as u64,
+            0,
             &format!(
                 "{{bar:30}} {{pos}}/{{len}} crops embedded ({}) {{per_sec}} {{eta}}",
                 seq.name()
             ),
         );
-        let (v, cached) = self.embedder.sequence_embeddings(
+        let (v, computed) = self.embedder.sequence_embeddings(
             seq,
             det_path,
             dets,
+            needed,
             self.cache.as_deref(),
-            &|k| bar.set_position(k as u64),
+            &|k, n| {
+                bar.set_length(n as u64);
+                bar.set_position(k as u64);
+            },
         )?;
         bar.finish_and_clear();
-        tracing::info!(seq = seq.name(), cached, rows = dets.len(), "embeddings");
+        tracing::info!(
+            seq = seq.name(),
+            rows = dets.len(),
+            needed = needed.map_or(dets.len(), |m| m.iter().filter(|&&u| u).count()),
+            computed,
+            "embeddings"
+        );
         Ok(Some(Embeddings::new(tnt_reid::DIM, v)?))
     }
 }

@@ -41,7 +41,7 @@ pub fn run(a: EmbedArgs) -> Result<()> {
         let dets = tnt_mot::records::load_detections(&det, Some(s.info.seq_length))?;
         let t0 = Instant::now();
         let emb = app
-            .sequence(s, &det, &dets)
+            .sequence(s, &det, &dets, None)
             .with_context(|| format!("embedding {}", s.name()))?;
         let secs = t0.elapsed().as_secs_f64();
         match emb {

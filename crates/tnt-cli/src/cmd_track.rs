@@ -210,8 +210,13 @@ pub fn track_sequence(
     let motion = ConstantVelocity {
         frames: cfg.linear_pred_frames,
     };
+    // Only the detections the tracker will look at are embedded (the cache keeps the others a
+    // run has embedded before).
     let emb = match app {
-        Some((a, _)) => a.sequence(seq, &det_path, &dets)?,
+        Some((a, _)) => {
+            let used = tnt_track::used_detections(&dets, first, last, image, cfg);
+            a.sequence(seq, &det_path, &dets, Some(&used))?
+        }
         None => None,
     };
     let camera = crate::camera::sequence_motion(seq, &dets, cfg.motion, camera_cache)?;

@@ -465,7 +465,7 @@ fn run_appearance(
         .setup(&seqs)?
         .context("--arch appearance needs sequences with frame images and a re-ID model")?;
     for d in data.iter_mut() {
-        d.emb = app.sequence(&d.seq, &d.seq.dir.join(&a.det), &d.dets)?;
+        d.emb = app.sequence(&d.seq, &d.seq.dir.join(&a.det), &d.dets, None)?;
     }
     data.retain(|d| d.emb.is_some());
     let base = crate::nn::linear_model(a.base_model.as_deref(), crate::settings::Preset::Default)?;
@@ -510,7 +510,7 @@ fn attach_appearance(
     )?;
     let mut gt_emb = Vec::new();
     for s in data.iter_mut() {
-        s.emb = app.sequence(&s.seq, &s.seq.dir.join(&a.det), &s.dets)?;
+        s.emb = app.sequence(&s.seq, &s.seq.dir.join(&a.det), &s.dets, None)?;
         let boxes: Vec<tnt_mot::Detection> =
             s.gt.iter()
                 .map(|r| tnt_mot::Detection {
@@ -519,7 +519,7 @@ fn attach_appearance(
                     score: 1.0,
                 })
                 .collect();
-        gt_emb.push(app.sequence(&s.seq, &s.seq.gt_path(), &boxes)?);
+        gt_emb.push(app.sequence(&s.seq, &s.seq.gt_path(), &boxes, None)?);
     }
     let (mut real, mut other) = (Vec::new(), Vec::new());
     let mut real_emb = Vec::new();

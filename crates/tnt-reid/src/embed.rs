@@ -149,8 +149,24 @@ impl Embedder {
         dets: &[Detection],
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<f32>> {
+        self.embed_rows(seq, dets, &vec![true; dets.len()], progress)
+    }
+
+    /// Embeds the detections `i` of `dets` with `which[i]`: `dets.len() x 512`, zeros in the other
+    /// rows. On the native CPU networks a row's values do not depend on which other rows are
+    /// embedded with it (each crop's sums run in the same order whatever the batch; tested), so a
+    /// cache filled over several runs holds the same bits as one filled at once. `progress(k)` is
+    /// called with the number of rows done so far.
+    pub fn embed_rows(
+        &self,
+        seq: &SeqDir,
+        dets: &[Detection],
+        which: &[bool],
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Vec<f32>> {
+        assert_eq!(which.len(), dets.len(), "one flag per detection");
         // Detection indices by frame, frames in order.
-        let mut order: Vec<usize> = (0..dets.len()).collect();
+        let mut order: Vec<usize> = (0..dets.len()).filter(|&i| which[i]).collect();
         order.sort_by_key(|&i| (dets[i].frame, i));
         let mut frames: Vec<(u32, Vec<usize>)> = Vec::new();
         for i in order {
@@ -211,19 +227,31 @@ impl Embedder {
         Ok(out)
     }
 
-    /// The sequence's embeddings for detection file `det_path` (parsed as `dets`), from the cache in
-    /// `cache_dir` when it holds them, else computed and stored there. Returns the embeddings and
-    /// whether they came from the cache.
+    /// The sequence's embeddings for detection file `det_path` (parsed as `dets`): every row when
+    /// `needed` is `None`, else the rows `i` with `needed[i]` (zeros in the others). Rows the cache
+    /// in `cache_dir` holds are read from it; the rest are computed, and the cache file is written
+    /// back with them added. `progress(done, total)` counts the rows computed. Returns the
+    /// embeddings and how many rows were computed (0: all from the cache).
     pub fn sequence_embeddings(
         &self,
         seq: &SeqDir,
         det_path: &Path,
         dets: &[Detection],
+        needed: Option<&[bool]>,
         cache_dir: Option<&Path>,
-        progress: &(dyn Fn(usize) + Sync),
-    ) -> Result<(Vec<f32>, bool)> {
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<(Vec<f32>, usize)> {
+        let want: Vec<bool> = match needed {
+            Some(m) => {
+                assert_eq!(m.len(), dets.len(), "one flag per detection");
+                m.to_vec()
+            }
+            None => vec![true; dets.len()],
+        };
         let Some(dir) = cache_dir else {
-            return Ok((self.embed_detections(seq, dets, progress)?, false));
+            let total = want.iter().filter(|&&w| w).count();
+            let v = self.embed_rows(seq, dets, &want, &|k| progress(k, total))?;
+            return Ok((v, total));
         };
         let det_bytes = std::fs::read(det_path).map_err(io_err(det_path))?;
         let mut frames: Vec<u32> = dets.iter().map(|d| d.frame).collect();
@@ -246,12 +274,20 @@ impl Embedder {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "det".into());
         let path = cache::cache_path(dir, seq.name(), &stem, key);
-        if let Some(v) = cache::read(&path, key, dets.len(), DIM)? {
-            progress(dets.len());
-            return Ok((v, true));
+        let (mut data, mut held) = cache::read(&path, key, dets.len(), DIM)?
+            .unwrap_or_else(|| (vec![0.0; dets.len() * DIM], vec![false; dets.len()]));
+        let missing: Vec<bool> = want.iter().zip(&held).map(|(&w, &h)| w && !h).collect();
+        let total = missing.iter().filter(|&&m| m).count();
+        if total == 0 {
+            return Ok((data, 0));
         }
-        let v = self.embed_detections(seq, dets, progress)?;
-        cache::write(&path, key, DIM, &v)?;
-        Ok((v, false))
+        let new = self.embed_rows(seq, dets, &missing, &|k| progress(k, total))?;
+        for (i, _) in missing.iter().enumerate().filter(|(_, &m)| m) {
+            data[i * DIM..(i + 1) * DIM].copy_from_slice(&new[i * DIM..(i + 1) * DIM]);
+            held[i] = true;
+        }
+        cache::write(&path, key, DIM, &data, &held)?;
+        // Rows held but not asked for are returned too: they are real embeddings.
+        Ok((data, total))
     }
 }

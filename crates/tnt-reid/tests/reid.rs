@@ -296,8 +296,10 @@ fn the_cache_is_reused_and_invalidated_by_new_detections() {
     let e = Embedder::new(&weights(), &tnt_reid::cpu_device());
     let load = |seq: &tnt_mot::SeqDir| {
         let dets = tnt_mot::records::load_detections(&seq.det_path(), None).unwrap();
-        e.sequence_embeddings(seq, &seq.det_path(), &dets, Some(&cache), &|_| {})
-            .unwrap()
+        let (v, computed) = e
+            .sequence_embeddings(seq, &seq.det_path(), &dets, None, Some(&cache), &|_, _| {})
+            .unwrap();
+        (v, computed == 0)
     };
     let (a, cached) = load(&seq);
     assert!(!cached);
@@ -329,8 +331,49 @@ fn the_cache_is_reused_and_invalidated_by_new_detections() {
     }
     let dets = tnt_mot::records::load_detections(&seq.det_path(), None).unwrap();
     let err = e
-        .sequence_embeddings(&seq, &seq.det_path(), &dets, Some(&cache), &|_| {})
+        .sequence_embeddings(&seq, &seq.det_path(), &dets, None, Some(&cache), &|_, _| {})
         .unwrap_err()
         .to_string();
     assert!(err.contains(".emb") && err.contains("delete it"), "{err}");
+}
+
+#[test]
+fn only_the_needed_rows_are_computed_and_the_cache_fills_in() {
+    let tmp = tempfile::tempdir().unwrap();
+    let det = "1,-1,530,120,25,70,0.9\n1,-1,-10,200,40,90,0.8\n2,-1,532,121,25,70,0.9\n";
+    let seq = mini_seq(&tmp.path().join("MINI"), det);
+    let dets = tnt_mot::records::load_detections(&seq.det_path(), None).unwrap();
+    let cache = tmp.path().join("cache");
+    let e = Embedder::new(&weights(), &tnt_reid::cpu_device());
+    let full = e.embed_detections(&seq, &dets, &|_| {}).unwrap();
+    let seen = std::sync::Mutex::new(Vec::new());
+    let load = |needed: Option<&[bool]>, cache: Option<&Path>| {
+        seen.lock().unwrap().clear();
+        e.sequence_embeddings(&seq, &seq.det_path(), &dets, needed, cache, &|k, n| {
+            seen.lock().unwrap().push((k, n))
+        })
+        .unwrap()
+    };
+    // The native networks give a row the same bits whatever else is in its batch.
+    let same = |a: &[f32], b: &[f32]| {
+        if e.backend() == "burn" {
+            cosine(a, b) > 0.99999
+        } else {
+            a == b
+        }
+    };
+    // Two of three rows: those two computed, the third left zero; without a cache as well.
+    for c in [None, Some(cache.as_path())] {
+        let (v, computed) = load(Some(&[true, false, true]), c);
+        assert_eq!(computed, 2);
+        assert_eq!(seen.lock().unwrap().last(), Some(&(2, 2)));
+        assert!(same(&v[..DIM], &full[..DIM]) && same(&v[2 * DIM..], &full[2 * DIM..]));
+        assert!(v[DIM..2 * DIM].iter().all(|&x| x == 0.0));
+    }
+    // Every row: only the missing one is computed, and the cache then holds all three.
+    let (v, computed) = load(None, Some(cache.as_path()));
+    assert_eq!(computed, 1);
+    assert!(same(&v, &full));
+    let (w, computed) = load(None, Some(cache.as_path()));
+    assert_eq!((computed, w), (0, v));
 }

@@ -31,4 +31,4 @@ pub mod window;
 
 pub use config::TrackerConfig;
 pub use error::TrackError;
-pub use pipeline::{track, CameraSource, RunStats, Sequence, TrackOutput};
+pub use pipeline::{track, used_detections, CameraSource, RunStats, Sequence, TrackOutput};

@@ -183,6 +183,36 @@ pub fn local_window(dets: &[Detection], first: u32, last: u32) -> (Vec<usize>, V
         .unzip()
 }
 
+/// Which of `dets` the tracker reads the embeddings of when it tracks frames `first..=last` with
+/// `cfg` (image size `image`, as in [`Sequence`]): the detections of those frames that pass
+/// [`prepare`]'s filtering (score threshold, containment suppression, clipping), which works frame
+/// by frame, so the windows [`track`] splits the frames into keep the same ones. No other
+/// detection's embedding is looked at, so only these need computing.
+pub fn used_detections(
+    dets: &[Detection],
+    first: u32,
+    last: u32,
+    image: Option<(f64, f64)>,
+    cfg: &TrackerConfig,
+) -> Vec<bool> {
+    let mut used = vec![false; dets.len()];
+    if first > last {
+        return used;
+    }
+    let (idx, local) = local_window(dets, first, last);
+    let (kept, _) = prepare(
+        &local,
+        last + 1 - first,
+        cfg.det_thresh,
+        cfg.merge_iou,
+        image,
+    );
+    for d in kept {
+        used[idx[d.source]] = true;
+    }
+    used
+}
+
 /// Replaces each edge's location cost by the appearance model's stacked cost (the edge's first
 /// tracklet is the one that ends first).
 pub fn stack_appearance(
@@ -524,6 +554,108 @@ mod tests {
                 score: 1.0,
             })
             .collect()
+    }
+
+    #[test]
+    fn only_the_used_detections_embeddings_are_read() {
+        use crate::appearance::Embeddings;
+        use crate::synthetic::{generate, SceneSpec};
+        let scene = generate(&SceneSpec {
+            frames: 300,
+            objects: 20,
+            ..Default::default()
+        });
+        let mut dets = scene.dets.clone();
+        // Detections the filtering drops: low scores, boxes inside others, boxes off the image.
+        let extra: Vec<Detection> = dets
+            .iter()
+            .step_by(7)
+            .enumerate()
+            .map(|(k, d)| match k % 3 {
+                0 => Detection { score: 0.1, ..*d },
+                1 => Detection {
+                    bbox: BBox::new(
+                        d.bbox.x + 2.0,
+                        d.bbox.y + 2.0,
+                        d.bbox.w * 0.6,
+                        d.bbox.h * 0.6,
+                    ),
+                    score: d.score * 0.5,
+                    ..*d
+                },
+                _ => Detection {
+                    bbox: BBox::new(5000.0, 100.0, 40.0, 90.0),
+                    ..*d
+                },
+            })
+            .collect();
+        dets.extend(extra);
+        let cfg = TrackerConfig {
+            det_thresh: 0.3,
+            appearance_gate: 0.1,
+            ..TrackerConfig::default()
+        };
+        let image = Some((1280.0, 720.0));
+        let (first, last) = (51, 250);
+        let used = used_detections(&dets, first, last, image, &cfg);
+        let in_window = |d: &Detection| (first..=last).contains(&d.frame);
+        assert!(dets.iter().zip(&used).all(|(d, &u)| !u || in_window(d)));
+        let dropped = dets
+            .iter()
+            .zip(&used)
+            .filter(|(d, &u)| in_window(d) && !u)
+            .count();
+        assert!(
+            dropped > 100,
+            "{dropped} detections of the window filtered out"
+        );
+
+        let dim = 16;
+        let mut rng = crate::rng::Rng::new(3);
+        let mut random =
+            |n: usize| -> Vec<f32> { (0..n * dim).map(|_| rng.normal() as f32).collect() };
+        let base = random(dets.len());
+        let other = random(dets.len());
+        // `keep(i)`: row i from `base`, else from `other`.
+        let mix = |keep: &dyn Fn(usize) -> bool| -> Embeddings {
+            let mut v = base.clone();
+            for i in (0..dets.len()).filter(|&i| !keep(i)) {
+                v[i * dim..(i + 1) * dim].copy_from_slice(&other[i * dim..(i + 1) * dim]);
+            }
+            Embeddings::new(dim, v).unwrap()
+        };
+        let app_model = LinearModel {
+            mean: vec![0.0; 3],
+            std: vec![1.0; 3],
+            weights: vec![1.0, 3.0, 3.0],
+            bias: 0.0,
+            jitter_power: 0.0,
+        };
+        let scorer = crate::cost::MotionCost { cfg: cfg.clone() };
+        let motion = crate::motion::ConstantVelocity { frames: 5 };
+        let run = |emb: &Embeddings| {
+            track(
+                &Sequence {
+                    detections: &dets,
+                    first,
+                    last,
+                    image,
+                    embeddings: Some(emb),
+                    camera: None,
+                },
+                &cfg,
+                &scorer,
+                &motion,
+                Some(&app_model),
+            )
+            .unwrap()
+            .records
+        };
+        let all = run(&mix(&|_| true));
+        // Other values in the rows that are not used change nothing...
+        assert_eq!(all, run(&mix(&|i| used[i])));
+        // ...while other values in the used rows change the result.
+        assert_ne!(all, run(&mix(&|i| !used[i])));
     }
 
     #[test]
