@@ -149,22 +149,26 @@ impl Embedder {
         dets: &[Detection],
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<f32>> {
-        self.embed_rows(seq, dets, &vec![true; dets.len()], progress)
+        let mut out = vec![0.0f32; dets.len() * DIM];
+        self.embed_into(seq, dets, &vec![true; dets.len()], &mut out, progress)?;
+        Ok(out)
     }
 
-    /// Embeds the detections `i` of `dets` with `which[i]`: `dets.len() x 512`, zeros in the other
-    /// rows. On the native CPU networks a row's values do not depend on which other rows are
-    /// embedded with it (each crop's sums run in the same order whatever the batch; tested), so a
-    /// cache filled over several runs holds the same bits as one filled at once. `progress(k)` is
-    /// called with the number of rows done so far.
-    pub fn embed_rows(
+    /// Embeds the detections `i` of `dets` with `which[i]` into rows `i` of `out` (`dets.len() x
+    /// 512`), leaving the other rows as they are. On the native CPU networks a row's values do not
+    /// depend on which other rows are embedded with it (each crop's sums run in the same order
+    /// whatever the batch; tested), so a cache filled over several runs holds the same bits as one
+    /// filled at once. `progress(k)` is called with the number of rows done so far.
+    pub fn embed_into(
         &self,
         seq: &SeqDir,
         dets: &[Detection],
         which: &[bool],
+        out: &mut [f32],
         progress: &(dyn Fn(usize) + Sync),
-    ) -> Result<Vec<f32>> {
+    ) -> Result<()> {
         assert_eq!(which.len(), dets.len(), "one flag per detection");
+        assert_eq!(out.len(), dets.len() * DIM, "one row per detection");
         // Detection indices by frame, frames in order.
         let mut order: Vec<usize> = (0..dets.len()).filter(|&i| which[i]).collect();
         order.sort_by_key(|&i| (dets[i].frame, i));
@@ -204,7 +208,6 @@ impl Embedder {
                 .collect::<Result<_>>()?;
             Ok(parts.concat())
         };
-        let mut out = vec![0.0f32; dets.len() * DIM];
         let mut done = 0usize;
         // The next group is decoded while the network embeds the current one.
         let mut pending = groups.first().map(&crops_of).transpose()?;
@@ -224,7 +227,7 @@ impl Embedder {
             done += flat.len() / CROP_LEN;
             progress(done);
         }
-        Ok(out)
+        Ok(())
     }
 
     /// The sequence's embeddings for detection file `det_path` (parsed as `dets`): every row when
@@ -250,7 +253,8 @@ impl Embedder {
         };
         let Some(dir) = cache_dir else {
             let total = want.iter().filter(|&&w| w).count();
-            let v = self.embed_rows(seq, dets, &want, &|k| progress(k, total))?;
+            let mut v = vec![0.0f32; dets.len() * DIM];
+            self.embed_into(seq, dets, &want, &mut v, &|k| progress(k, total))?;
             return Ok((v, total));
         };
         let det_bytes = std::fs::read(det_path).map_err(io_err(det_path))?;
@@ -281,11 +285,8 @@ impl Embedder {
         if total == 0 {
             return Ok((data, 0));
         }
-        let new = self.embed_rows(seq, dets, &missing, &|k| progress(k, total))?;
-        for (i, _) in missing.iter().enumerate().filter(|(_, &m)| m) {
-            data[i * DIM..(i + 1) * DIM].copy_from_slice(&new[i * DIM..(i + 1) * DIM]);
-            held[i] = true;
-        }
+        self.embed_into(seq, dets, &missing, &mut data, &|k| progress(k, total))?;
+        held.iter_mut().zip(&missing).for_each(|(h, &m)| *h |= m);
         cache::write(&path, key, DIM, &data, &held)?;
         // Rows held but not asked for are returned too: they are real embeddings.
         Ok((data, total))
