@@ -15,7 +15,7 @@
 //! blocks are concatenated branch-major (x, y, w, h, appearance), kernels in config order
 //! within a branch (the TensorFlow original is kernel-major in the order k5, k9, k13, k3, so
 //! importing its weights means permuting the rows of FC1). Then FC → ReLU → dropout for each
-//! hidden size and a final FC to 2 logits. Class 0 = same object; p = softmax(logits)[0]; edge
+//! hidden size and a final FC to 2 logits. Class 0 = same object; p = `softmax(logits)[0]`; edge
 //! cost = log((1-p)/p) = logit1 - logit0, less the configuration's `link_prior` when scoring.
 //!
 //! Tensor names are `{branch}.conv{1,2,3}.k{k}.{weight,bias}` (branch `x`, `y`, `w`, `h`, or

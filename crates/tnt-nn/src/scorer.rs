@@ -19,7 +19,7 @@ pub const MAX_ROWS_PER_PASS: usize = 16_384;
 /// Per-pair outputs of a [`Scorer`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scores {
-    /// Connectivity probability p = sigmoid(-cost) (same object; softmax(logits)[0] for a model
+    /// Connectivity probability p = sigmoid(-cost) (same object; `softmax(logits)[0]` for a model
     /// without a link prior).
     pub prob: Vec<f32>,
     /// Edge cost log((1-p)/p) = logit1 - logit0 - `link_prior` (negative = likely the same object).

@@ -136,9 +136,9 @@ pub fn complete_at_border(records: &mut [TrackRecord], (w, h): (f64, f64), windo
 }
 
 /// Holds each trajectory's first and last box still for up to `cfg.hold` frames beyond it, within
-/// frames `lo..=hi`, where the person stands: the end's last [`SPEED_FRAMES`] boxes moved less than
-/// `cfg.hold_speed` box heights per frame, and the end box keeps `cfg.reunite_border` box widths
-/// from the left and right sides of an image `width` wide. `records` come trajectory by
+/// frames `lo..=hi`, where the person stands: the end's last 10 boxes (`SPEED_FRAMES`) moved less
+/// than `cfg.hold_speed` box heights per frame, and the end box keeps `cfg.reunite_border` box
+/// widths from the left and right sides of an image `width` wide. `records` come trajectory by
 /// trajectory, in frame order (as `trajectories` makes them), and so does the result.
 pub fn hold_still(
     records: Vec<TrackRecord>,
