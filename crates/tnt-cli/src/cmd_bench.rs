@@ -118,7 +118,7 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
             .image_size()
             .ok()
             .map(|(w, h)| (w as f64, h as f64));
-        let local_steps = tnt_track::pipeline::window_steps(&steps, first);
+        let local_steps = tnt_track::pipeline::window_steps(&steps, first, last);
         let score = |motion: MotionMode, steps: &[tnt_geom::PairMotion]| {
             let c = tnt_track::TrackerConfig {
                 motion,
@@ -144,7 +144,7 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
                 .collect();
             let counts = score(
                 MotionMode::Homography,
-                tnt_track::pipeline::window_steps(&exact, first),
+                tnt_track::pipeline::window_steps(&exact, first, last),
             );
             totals[modes.len()] = totals[modes.len()] + counts;
             any_truth = true;

@@ -178,7 +178,7 @@ pub fn edge_round(
     };
     let emb = emb.map(|e| e.select(&idx));
     let sim = crate::appearance::sim(emb.as_ref());
-    let camera = camera.map(|c| window_steps(c, first));
+    let camera = camera.map(|c| window_steps(c, first, last));
     let stage = tracklet_stage(&local, len, Some(image), cfg, &motion, sim, camera);
     let ids = identities(&stage.tracklets, &local_gt);
     // Edges and windows exactly as the tracker sees them (in the stabilised frame if the camera moves).

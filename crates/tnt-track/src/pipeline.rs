@@ -316,10 +316,14 @@ pub fn tracklet_stage(
     }
 }
 
-/// The image-based steps of a window starting at frame `first` of a sequence whose steps are
-/// `steps` (`steps[k]`: frame `k + 1` to `k + 2`), renumbered like the window's frames.
-pub fn window_steps(steps: &[PairMotion], first: u32) -> &[PairMotion] {
-    &steps[(first.saturating_sub(1) as usize).min(steps.len())..]
+/// The image-based steps of the window of frames `first..=last` of a sequence whose steps are
+/// `steps` (`steps[k]`: frame `k + 1` to `k + 2`), renumbered like the window's frames: only the
+/// steps between its own frames, so that nothing outside the window (a camera that moves only
+/// later, say) changes how it is tracked.
+pub fn window_steps(steps: &[PairMotion], first: u32, last: u32) -> &[PairMotion] {
+    let a = (first.saturating_sub(1) as usize).min(steps.len());
+    let b = (last.saturating_sub(1) as usize).clamp(a, steps.len());
+    &steps[a..b]
 }
 
 /// Tracks frames `first..=last` of a sequence as if it began at `first`. With embeddings in `seq`,
@@ -474,7 +478,7 @@ fn track_window(
         ..Default::default()
     };
     let t0 = Instant::now();
-    let camera = seq.camera.map(|c| window_steps(c, seq.first));
+    let camera = seq.camera.map(|c| window_steps(c, seq.first, seq.last));
     let stage = tracklet_stage(&local, len, seq.image, cfg, motion, appearance, camera);
     stats.detections = stage.detections;
     stats.tracklets = stage.tracklets.len();
@@ -656,6 +660,29 @@ mod tests {
         assert_eq!(all, run(&mix(&|i| used[i])));
         // ...while other values in the used rows change the result.
         assert_ne!(all, run(&mix(&|i| !used[i])));
+    }
+
+    #[test]
+    fn a_window_sees_only_the_camera_steps_between_its_own_frames() {
+        // Steps of a 10-frame sequence: frame 1 -> 2 is steps[0], ..., frame 9 -> 10 is steps[8].
+        let steps: Vec<PairMotion> = (0..9)
+            .map(|k| PairMotion::translation(k as f64, 0.0))
+            .collect();
+        let dx = |s: &[PairMotion]| -> Vec<f64> { s.iter().map(|m| m.h[(0, 2)]).collect() };
+        // Frames 3..=6: the steps 3 -> 4, 4 -> 5 and 5 -> 6.
+        assert_eq!(dx(window_steps(&steps, 3, 6)), vec![2.0, 3.0, 4.0]);
+        assert_eq!(dx(window_steps(&steps, 1, 10)).len(), 9);
+        assert!(window_steps(&steps, 7, 7).is_empty());
+        assert!(window_steps(&steps, 12, 15).is_empty());
+        // A static first half is tracked as static even if the camera moves after it.
+        let still = PairMotion {
+            kind: tnt_geom::MotionKind::Static,
+            ..PairMotion::translation(0.0, 0.0)
+        };
+        let mut later = vec![still; 9];
+        later[7] = PairMotion::translation(5.0, 0.0);
+        assert!(!crate::camera::camera_moves(window_steps(&later, 1, 5)));
+        assert!(crate::camera::camera_moves(window_steps(&later, 1, 10)));
     }
 
     #[test]
