@@ -81,7 +81,8 @@ fn bench_camera(a: BenchCameraArgs) -> Result<()> {
         let mut dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
         tnt_track::detections::normalise_scores(&mut dets, cfg.score_norm, cfg.rank_floor);
         let t0 = Instant::now();
-        let Some((steps, st)) = crate::camera::sequence_motion(seq, &dets, MotionMode::Auto, None)?
+        let Some((steps, st)) =
+            crate::camera::sequence_motion(seq, &dets, MotionMode::Auto, None, None)?
         else {
             println!("{}: no frame images, skipped", seq.name());
             continue;

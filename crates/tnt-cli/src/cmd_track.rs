@@ -219,7 +219,9 @@ pub fn track_sequence(
         }
         None => None,
     };
-    let camera = crate::camera::sequence_motion(seq, &dets, cfg.motion, camera_cache)?;
+    // Only the frame pairs between the tracked frames (window_steps reads no others).
+    let pairs = (first as usize).saturating_sub(1)..(last as usize).saturating_sub(1);
+    let camera = crate::camera::sequence_motion(seq, &dets, cfg.motion, camera_cache, Some(pairs))?;
     tnt_track::track(
         &tnt_track::Sequence {
             detections: &dets,

@@ -180,6 +180,7 @@ pub(crate) fn load_seqs(
                 &dets,
                 cfg.motion,
                 crate::camera::cache_dir(no_cache).as_deref(),
+                None,
             )?
             .map(|c| c.0);
             Ok(SeqData {

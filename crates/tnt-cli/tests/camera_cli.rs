@@ -97,6 +97,40 @@ fn a_generated_moving_camera_sequence_carries_ground_truth_exactly_and_tracks() 
         .unwrap()
         .collect();
     assert_eq!(cached.len(), 1, "one cache file for the sequence");
+    // A run over some frames estimates only the pairs between them; a later run over all frames
+    // estimates the rest and writes the same file as the run that estimated every pair at once.
+    let part = tempfile::tempdir().unwrap();
+    let track = |frames: &str, out: &str| -> String {
+        let run = tnt()
+            .env("TNT_CACHE_DIR", part.path())
+            .args(["-v", "track"])
+            .arg(&seq)
+            .args(["--appearance", "off", "--frames", frames, "--out"])
+            .arg(dir.path().join(out))
+            .assert()
+            .success();
+        // The log without its colours.
+        let err = String::from_utf8_lossy(&run.get_output().stderr).into_owned();
+        let mut plain = String::new();
+        let mut chars = err.chars();
+        while let Some(c) = chars.next() {
+            if c == '\u{1b}' {
+                chars.by_ref().find(|&c| c == 'm');
+            } else {
+                plain.push(c);
+            }
+        }
+        plain
+    };
+    let log = track("4..6", "out-part");
+    assert!(log.contains("pairs=5 estimated=2"), "{log}");
+    let log = track("all", "out-all");
+    assert!(log.contains("pairs=5 estimated=3"), "{log}");
+    assert_eq!(
+        std::fs::read(dir.path().join("out-all/CAM-05.txt")).unwrap(),
+        std::fs::read(dir.path().join("out-auto/CAM-05.txt")).unwrap()
+    );
+    assert!(track("all", "out-again").contains("camera motion from the cache"));
     let out = tnt()
         .arg("track")
         .arg(&seq)
