@@ -84,7 +84,7 @@ pub fn sequence_motion(
     .unwrap_or_else(|| vec![None; n]);
     // Runs of wanted pairs the cache lacks: run a..b needs frames a..=b.
     let mut runs: Vec<Range<usize>> = Vec::new();
-    for i in want.filter(|&i| held[i].is_none()) {
+    for i in want.clone().filter(|&i| held[i].is_none()) {
         match runs.last_mut() {
             Some(r) if r.end == i => r.end += 1,
             _ => runs.push(i..i + 1),
@@ -92,7 +92,9 @@ pub fn sequence_motion(
     }
     let mut times = StageTimes::default();
     if runs.is_empty() {
-        tracing::info!(seq = seq.name(), "camera motion from the cache");
+        if path.is_some() && !want.is_empty() {
+            tracing::info!(seq = seq.name(), "camera motion from the cache");
+        }
     } else {
         let todo: usize = runs.iter().map(|r| r.len() + 1).sum();
         let bar = crate::report::progress(
