@@ -116,10 +116,7 @@ pub fn sequence_motion(
             for (slot, m) in held[r.clone()].iter_mut().zip(m) {
                 *slot = Some(m);
             }
-            times.decode += t.decode;
-            times.features += t.features;
-            times.matching += t.matching;
-            times.estimation += t.estimation;
+            times += t;
             done += r.len() + 1;
         }
         bar.finish_and_clear();

@@ -6,7 +6,6 @@
 //! given, H and F (9 f64 each, row order), and three u32 counts, all little-endian. Files of the
 //! first layout (`TNTCAM01`, every pair estimated) are still read.
 
-use std::io::Write;
 use std::path::Path;
 
 use crate::estimate::{MotionKind, PairMotion};
@@ -32,13 +31,9 @@ fn get_mat(b: &[u8]) -> Mat3 {
     Mat3::new(v(0), v(1), v(2), v(3), v(4), v(5), v(6), v(7), v(8))
 }
 
-/// Writes `motions` (`None`: a pair not estimated) under `key` to `path` (temporary file, then
-/// rename).
+/// Writes `motions` (`None`: a pair not estimated) under `key` to `path` atomically, creating its
+/// folder ([`tnt_mot::records::write_atomic`]).
 pub fn save(path: &Path, key: u64, motions: &[Option<PairMotion>]) -> Result<(), GeomError> {
-    let io = |source| GeomError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     let mut buf = Vec::with_capacity(20 + RECORD * motions.len());
     buf.extend_from_slice(MAGIC);
     buf.extend_from_slice(&key.to_le_bytes());
@@ -57,14 +52,13 @@ pub fn save(path: &Path, key: u64, motions: &[Option<PairMotion>]) -> Result<(),
             buf.extend_from_slice(&v.to_le_bytes());
         }
     }
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    let mut f = std::fs::File::create(&tmp).map_err(io)?;
-    f.write_all(&buf).map_err(io)?;
-    f.sync_all().map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    tnt_mot::records::write_atomic(path, &buf).map_err(|e| match e {
+        tnt_mot::MotError::Io { path, source } => GeomError::Io { path, source },
+        other => GeomError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(other.to_string()),
+        },
+    })
 }
 
 /// The estimates stored at `path` if its key is `key` (`None` for a pair not estimated); `Ok(None)`

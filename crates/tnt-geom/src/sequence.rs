@@ -34,6 +34,15 @@ pub struct StageTimes {
     pub estimation: f64,
 }
 
+impl std::ops::AddAssign for StageTimes {
+    fn add_assign(&mut self, o: StageTimes) {
+        self.decode += o.decode;
+        self.features += o.features;
+        self.matching += o.matching;
+        self.estimation += o.estimation;
+    }
+}
+
 struct FrameFeatures {
     feats: Features,
     scale: usize,
