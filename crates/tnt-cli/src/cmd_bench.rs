@@ -52,7 +52,7 @@ pub struct BenchCameraArgs {
     /// Detection file, relative to each sequence folder.
     #[arg(long, default_value = "det/det.txt")]
     pub det: PathBuf,
-    /// Tracker settings file (a [tracker] table).
+    /// Tracker settings file (a `[tracker]` table).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Override one setting (repeatable).

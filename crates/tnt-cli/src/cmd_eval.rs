@@ -31,7 +31,7 @@ pub struct EvalArgs {
     /// gt/gt.txt.
     #[arg(long)]
     pub gt: PathBuf,
-    /// A tracker result folder with <SEQ>.txt per sequence, or one result file when one sequence
+    /// A tracker result folder with `<SEQ>.txt` per sequence, or one result file when one sequence
     /// is scored; repeat to score several at once.
     #[arg(long, required = true, num_args = 1..)]
     pub tracker: Vec<PathBuf>,
@@ -65,7 +65,7 @@ pub struct EvalArgs {
     /// colour per tracker (combined over the sequences).
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<std::path::PathBuf>,
-    /// Also write TrackEval's own result files, DIR/<TRACKER>/pedestrian_summary.txt and
+    /// Also write TrackEval's own result files, `DIR/<TRACKER>/pedestrian_summary.txt` and
     /// pedestrian_detailed.csv, as TrackEval 1.3.0 writes them (for scripts that read them).
     #[arg(long, value_name = "DIR")]
     pub trackeval_out: Option<PathBuf>,

@@ -131,7 +131,7 @@ fn run_ffmpeg(video: &Path, img1: &Path, ext: &str, sync: &str) -> Result<String
     Ok(log)
 }
 
-/// The number of frames written as 000001.<ext>, 000002.<ext>, ... in `img1`, checking that
+/// The number of frames written as `000001.<ext>`, `000002.<ext>`, ... in `img1`, checking that
 /// they run without a hole.
 fn count_frames(img1: &Path, ext: &str) -> Result<u32> {
     let suffix = format!(".{ext}");

@@ -29,7 +29,7 @@ frame rate); any other --out is a new folder of JPEG frames named like img1/.")]
 pub struct RenderArgs {
     /// The sequence folder (seqinfo.ini, and img1/ when it has frames).
     pub sequence: PathBuf,
-    /// The tracker's result: a MOTChallenge file, or a folder holding <SEQ>.txt.
+    /// The tracker's result: a MOTChallenge file, or a folder holding `<SEQ>.txt`.
     #[arg(long)]
     pub tracker: PathBuf,
     /// Also draw the sequence's ground truth (gt/gt.txt).

@@ -45,7 +45,7 @@ pub struct TrackArgs {
     /// A benchmark root (folder of sequences, or with a train/ folder), one sequence folder, one
     /// detection file, or a video (with --det FILE).
     pub input: Option<PathBuf>,
-    /// Output folder for <SEQ>.txt.
+    /// Output folder for `<SEQ>.txt`.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Only these sequences, comma-separated.
@@ -68,7 +68,7 @@ pub struct TrackArgs {
     /// PETS09-S2L1).
     #[arg(long, value_enum, default_value = "default")]
     pub preset: settings::Preset,
-    /// TOML settings file (a [tracker] table).
+    /// TOML settings file (a `[tracker]` table).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Override one setting, e.g. --set max_gap=30 (repeatable).
@@ -77,7 +77,7 @@ pub struct TrackArgs {
     /// Score the output against gt/gt.txt right after tracking (same frames).
     #[arg(long)]
     pub eval: bool,
-    /// Also write each sequence's tracklet graph to DIR/<SEQ>.txt, for analysis: one line per
+    /// Also write each sequence's tracklet graph to `DIR/<SEQ>.txt`, for analysis: one line per
     /// tracklet box (`T tracklet frame x y w h`), per edge (`E tracklet tracklet cost`) and per
     /// trajectory (`C trajectory tracklets...`, the chosen links).
     #[arg(long, value_name = "DIR")]

@@ -121,7 +121,7 @@ pub struct TrainArgs {
     #[arg(long = "raw-appearance-rows")]
     pub raw_rows: bool,
     /// Override one field of the TrackletNet configuration, e.g. --net-set appearance_mean_after=3
-    /// or --net-set 'channels=[8,32,64]' (values are JSON; repeatable).
+    /// or `--net-set 'channels=[8,32,64]'` (values are JSON; repeatable).
     #[arg(long = "net-set", value_name = "KEY=VALUE")]
     pub net_set: Vec<String>,
     #[command(flatten)]

@@ -52,7 +52,7 @@ pub struct TuneArgs {
     /// Settings and built-in edge model every point starts from, as in `tnt track`.
     #[arg(long, value_enum, default_value = "default")]
     pub preset: Preset,
-    /// TOML settings file (a [tracker] table), applied after the preset.
+    /// TOML settings file (a `[tracker]` table), applied after the preset.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Override one setting at every point, e.g. --set max_gap=60 (repeatable).

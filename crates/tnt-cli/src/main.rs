@@ -79,7 +79,7 @@ struct Cli {
 enum Cmd {
     /// Run the tracker on a synthetic scene with ground truth and print its metrics (the built-in main job).
     Demo(cmd_demo::DemoArgs),
-    /// Track MOTChallenge sequences: detections in, <SEQ>.txt trajectories out.
+    /// Track MOTChallenge sequences: detections in, `<SEQ>.txt` trajectories out.
     Track(cmd_track::TrackArgs),
     /// Train an edge model: TrackletNet (fast/paper), the linear location model or the appearance model.
     Train(cmd_train::TrainArgs),

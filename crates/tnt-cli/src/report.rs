@@ -110,7 +110,7 @@ pub fn to_json(results: &[TrackerResult], per_alpha: bool, bootstrap: Option<Jso
 }
 
 /// CSV with a header of metric names; with `intervals`, their columns on each tracker's
-/// `COMBINED` row ([`Intervals::csv_header`]).
+/// `COMBINED` row ([`crate::intervals::Intervals::csv_header`]).
 pub fn to_csv(
     results: &[TrackerResult],
     per_alpha: bool,
