@@ -210,33 +210,30 @@ pub fn track_sequence(
     let motion = ConstantVelocity {
         frames: cfg.linear_pred_frames,
     };
-    // Only the detections the tracker will look at are embedded (the cache keeps the others a
-    // run has embedded before).
-    let emb = match app {
-        Some((a, _)) => {
-            let used = tnt_track::used_detections(&dets, first, last, image, cfg);
-            a.sequence(seq, &det_path, &dets, Some(&used))?
-        }
-        None => None,
-    };
     // Only the frame pairs between the tracked frames (window_steps reads no others).
     let pairs = (first as usize).saturating_sub(1)..(last as usize).saturating_sub(1);
     let camera = crate::camera::sequence_motion(seq, &dets, cfg.motion, camera_cache, Some(pairs))?;
-    tnt_track::track(
-        &tnt_track::Sequence {
-            detections: &dets,
-            first,
-            last,
-            image,
-            embeddings: emb.as_ref(),
-            camera: camera.as_ref().map(|c| c.0.as_slice()),
-        },
-        cfg,
-        scorer,
-        &motion,
-        app.map(|(_, m)| m),
-    )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))
+    let mut input = tnt_track::Sequence {
+        detections: &dets,
+        first,
+        last,
+        image,
+        embeddings: None,
+        camera: camera.as_ref().map(|c| c.0.as_slice()),
+    };
+    // Only the detections whose embeddings the output depends on are embedded (the cache keeps
+    // the others a run has embedded before).
+    let emb = match app {
+        Some((a, _)) => {
+            let read =
+                tnt_track::read_embeddings(&input, cfg, &motion, scorer.reads_appearance(true));
+            a.sequence(seq, &det_path, &dets, Some(&read))?
+        }
+        None => None,
+    };
+    input.embeddings = emb.as_ref();
+    tnt_track::track(&input, cfg, scorer, &motion, app.map(|(_, m)| m))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))
 }
 
 /// The sequences to track, the detection file relative to each, and the temporary folder that

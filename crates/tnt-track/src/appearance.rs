@@ -9,6 +9,37 @@ use crate::tracklet::{AppearanceSim, NoAppearance, Tracklet};
 /// Boxes at each end of a tracklet averaged into its head and tail appearance.
 pub const END_BOXES: usize = 5;
 
+/// Boxes averaged into a tracklet's whole-track appearance: all of them up to this many, else
+/// this many spread evenly from its first box to its last ([`mean_positions`]). A tracklet's
+/// embeddings change slowly along it, so the mean barely moves, and a long tracklet needs only
+/// this many crops embedded besides its ends.
+pub const MEAN_BOXES: usize = 16;
+
+/// The positions (into a tracklet of `n` boxes) averaged into its whole-track appearance: every
+/// box when `n <= MEAN_BOXES`, else [`MEAN_BOXES`] positions spread evenly over `0..n`, the first
+/// and last included.
+pub fn mean_positions(n: usize) -> impl Iterator<Item = usize> {
+    let m = MEAN_BOXES.min(n);
+    (0..m).map(move |i| {
+        if m == n {
+            i
+        } else {
+            // i * (n - 1) / (m - 1) rounded, in integers (here n > m = MEAN_BOXES >= 2).
+            (2 * i * (n - 1) + (m - 1)) / (2 * (m - 1))
+        }
+    })
+}
+
+/// The positions (into a tracklet of `n` boxes) whose embeddings [`track_appearance`] reads: its
+/// first and last [`END_BOXES`] and its [`mean_positions`], in increasing order, each once.
+pub fn read_positions(n: usize) -> Vec<usize> {
+    let k = END_BOXES.min(n);
+    let mut p: Vec<usize> = (0..k).chain(n - k..n).chain(mean_positions(n)).collect();
+    p.sort_unstable();
+    p.dedup();
+    p
+}
+
 /// Names of the appearance edge model's features, in order.
 pub const STACK_FEATURES: [&str; 3] = ["location_logit", "app_cos_boundary", "app_cos_mean"];
 
@@ -104,7 +135,7 @@ impl AppearanceSim for Embeddings {
 }
 
 /// A tracklet's appearance: the normalised mean embedding of its first and last [`END_BOXES`]
-/// boxes and of all its boxes.
+/// boxes and of its [`mean_positions`] (all its boxes, up to [`MEAN_BOXES`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackAppearance {
     /// Mean of the first boxes.
@@ -131,12 +162,12 @@ pub fn track_appearance(t: &Tracklet, emb: &Embeddings) -> TrackAppearance {
     TrackAppearance {
         head: avg(&t.sources[..k]),
         tail: avg(&t.sources[n - k..]),
-        mean: avg(&t.sources),
+        mean: avg(&mean_positions(n).map(|p| t.sources[p]).collect::<Vec<_>>()),
     }
 }
 
 /// Appearance features of an edge whose `first` tracklet ends first: cosine of first's tail to
-/// second's head, and of their whole-track means.
+/// second's head, and of their appearance means ([`mean_positions`]).
 pub fn app_features(first: &TrackAppearance, second: &TrackAppearance) -> [f64; 2] {
     [
         dot(&first.tail, &second.head),
@@ -291,6 +322,36 @@ mod tests {
         }
         assert!(pca(&e, &[0, 1], 2).is_err());
         assert!(pca(&e, &[], 4).is_err());
+    }
+
+    #[test]
+    fn the_mean_reads_every_box_up_to_mean_boxes_then_an_even_spread() {
+        for n in 1..=MEAN_BOXES {
+            assert_eq!(
+                mean_positions(n).collect::<Vec<_>>(),
+                (0..n).collect::<Vec<_>>()
+            );
+            assert_eq!(read_positions(n), (0..n).collect::<Vec<_>>());
+        }
+        for n in [MEAN_BOXES + 1, 31, 100, 1001] {
+            let p: Vec<usize> = mean_positions(n).collect();
+            assert_eq!(p.len(), MEAN_BOXES);
+            assert_eq!((p[0], p[MEAN_BOXES - 1]), (0, n - 1));
+            // Strictly increasing, with steps that differ by at most one.
+            let steps: Vec<usize> = p.windows(2).map(|w| w[1] - w[0]).collect();
+            assert!(steps.iter().all(|&s| s >= 1), "{n}: {p:?}");
+            let (lo, hi) = (steps.iter().min().unwrap(), steps.iter().max().unwrap());
+            assert!(hi - lo <= 1, "{n}: {p:?}");
+            let r = read_positions(n);
+            assert!(r.windows(2).all(|w| w[0] < w[1]));
+            assert!((0..END_BOXES)
+                .chain(n - END_BOXES..n)
+                .all(|i| r.contains(&i)));
+            assert!(p.iter().all(|i| r.contains(i)));
+            assert!(r.len() <= MEAN_BOXES + 2 * END_BOXES);
+        }
+        assert_eq!(mean_positions(0).count(), 0);
+        assert!(read_positions(0).is_empty());
     }
 
     #[test]

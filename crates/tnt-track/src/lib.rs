@@ -31,4 +31,6 @@ pub mod window;
 
 pub use config::TrackerConfig;
 pub use error::TrackError;
-pub use pipeline::{track, used_detections, CameraSource, RunStats, Sequence, TrackOutput};
+pub use pipeline::{
+    read_embeddings, track, used_detections, CameraSource, RunStats, Sequence, TrackOutput,
+};

@@ -18,7 +18,7 @@ use crate::error::TrackError;
 use crate::graph::build;
 use crate::linear::LinearModel;
 use crate::motion::{ConstantVelocity, MotionModel};
-use crate::tracklet::{generate, AppearanceSim, Tracklet};
+use crate::tracklet::{generate, AppearanceSim, NoAppearance, Tracklet};
 use tnt_geom::predict::EpipolarOptions;
 use tnt_geom::PairMotion;
 
@@ -365,17 +365,8 @@ pub fn track(
             ..Default::default()
         },
     };
-    // Each window's detections (and their embeddings), in one pass: the windows are sorted and
-    // disjoint, so a detection's window is the last one starting at or before its frame.
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); windows.len()];
-    for (i, d) in seq.detections.iter().enumerate() {
-        let w = windows.partition_point(|&(a, _)| a <= d.frame);
-        if w > 0 && d.frame <= windows[w - 1].1 {
-            members[w - 1].push(i);
-        }
-    }
     let mut next_id = 0;
-    for ((first, last), idx) in windows.into_iter().zip(members) {
+    for ((first, last), idx) in window_members(seq.detections, windows) {
         let dets: Vec<Detection> = idx.iter().map(|&i| seq.detections[i]).collect();
         let emb = seq.embeddings.map(|e| e.select(&idx));
         let part = track_window(
@@ -419,6 +410,70 @@ pub fn track(
         out.stats.add_window(&part.stats);
     }
     Ok(out)
+}
+
+/// Each window with the indices of its detections (into `dets`), in one pass: the windows are
+/// sorted and disjoint, so a detection's window is the last one starting at or before its frame.
+fn window_members(dets: &[Detection], windows: Vec<(u32, u32)>) -> Vec<((u32, u32), Vec<usize>)> {
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); windows.len()];
+    for (i, d) in dets.iter().enumerate() {
+        let w = windows.partition_point(|&(a, _)| a <= d.frame);
+        if w > 0 && d.frame <= windows[w - 1].1 {
+            members[w - 1].push(i);
+        }
+    }
+    windows.into_iter().zip(members).collect()
+}
+
+/// Which of `seq.detections` the tracker's output depends on the embeddings of, when [`track`]
+/// runs on `seq` with `cfg` and `motion` (`seq.embeddings` is not read). With `appearance_gate`
+/// on, every detection [`used_detections`] names (the gate compares candidate matches frame to
+/// frame). Otherwise embeddings enter only the edge costs, and neither the tracklets nor the
+/// graph depend on them, so only tracklets with a graph edge count: every box of theirs when
+/// `scorer_rows` (the edge scorer reads appearance rows: TrackletNet with appearance), else the
+/// boxes the stacked cosines read ([`read_positions`](crate::appearance::read_positions)). This
+/// runs the tracklet and graph stages once more, without embeddings (milliseconds), so that only
+/// those rows need computing.
+pub fn read_embeddings(
+    seq: &Sequence,
+    cfg: &TrackerConfig,
+    motion: &dyn MotionModel,
+    scorer_rows: bool,
+) -> Vec<bool> {
+    if cfg.appearance_gate > 0.0 {
+        return used_detections(seq.detections, seq.first, seq.last, seq.image, cfg);
+    }
+    let mut read = vec![false; seq.detections.len()];
+    if seq.first > seq.last {
+        return read;
+    }
+    let windows = segments(seq.detections, seq.first, seq.last, cfg);
+    for ((first, last), idx) in window_members(seq.detections, windows) {
+        let dets: Vec<Detection> = idx.iter().map(|&i| seq.detections[i]).collect();
+        let (local_idx, local) = local_window(&dets, first, last);
+        let camera = seq.camera.map(|c| window_steps(c, first, last));
+        let len = last + 1 - first;
+        let stage = tracklet_stage(&local, len, seq.image, cfg, motion, &NoAppearance, camera);
+        let work = stage.path.working(&stage.tracklets);
+        let graph = build(&work, cfg);
+        let mut has_edge = vec![false; work.len()];
+        for &(i, j) in &graph.edges {
+            has_edge[i] = true;
+            has_edge[j] = true;
+        }
+        for (t, _) in work.iter().zip(has_edge).filter(|(_, e)| *e) {
+            let n = t.sources.len();
+            let positions = if scorer_rows {
+                (0..n).collect()
+            } else {
+                crate::appearance::read_positions(n)
+            };
+            for p in positions {
+                read[idx[local_idx[t.sources[p]]]] = true;
+            }
+        }
+    }
+    read
 }
 
 /// Windows of frames `first..=last` that can be tracked apart: a window ends where the next
@@ -560,6 +615,114 @@ mod tests {
             .collect()
     }
 
+    /// Two sets of random embedding rows, to mix row by row.
+    struct Mixer {
+        dim: usize,
+        base: Vec<f32>,
+        other: Vec<f32>,
+    }
+
+    impl Mixer {
+        fn new(n: usize, dim: usize, seed: u64) -> Mixer {
+            let mut rng = crate::rng::Rng::new(seed);
+            let mut random = || -> Vec<f32> { (0..n * dim).map(|_| rng.normal() as f32).collect() };
+            let base = random();
+            let other = random();
+            Mixer { dim, base, other }
+        }
+
+        /// Row i from the first set where `keep(i)`, else from the second.
+        fn mix(&self, keep: &dyn Fn(usize) -> bool) -> crate::appearance::Embeddings {
+            let d = self.dim;
+            let mut v = self.base.clone();
+            for i in (0..v.len() / d).filter(|&i| !keep(i)) {
+                v[i * d..(i + 1) * d].copy_from_slice(&self.other[i * d..(i + 1) * d]);
+            }
+            crate::appearance::Embeddings::new(d, v).unwrap()
+        }
+    }
+
+    /// An appearance model that weighs both cosines strongly.
+    fn stacking_model() -> LinearModel {
+        LinearModel {
+            mean: vec![0.0; 3],
+            std: vec![1.0; 3],
+            weights: vec![1.0, 3.0, 3.0],
+            bias: 0.0,
+            jitter_power: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_output_depends_only_on_the_embeddings_read_embeddings_names() {
+        use crate::appearance::Embeddings;
+        use crate::synthetic::{generate, SceneSpec};
+        let scene = generate(&SceneSpec {
+            frames: 200,
+            objects: 12,
+            ..Default::default()
+        });
+        // The scene twice, 800 frames apart, so that `track` splits the frames into two windows.
+        let mut dets = scene.dets.clone();
+        dets.extend(scene.dets.iter().map(|d| Detection {
+            frame: d.frame + 800,
+            ..*d
+        }));
+        let cfg = TrackerConfig::default();
+        let (first, last) = (1, 1000);
+        assert_eq!(segments(&dets, first, last, &cfg).len(), 2);
+        let image = Some((1280.0, 720.0));
+        let motion = crate::motion::ConstantVelocity { frames: 5 };
+        let plain = Sequence {
+            detections: &dets,
+            first,
+            last,
+            image,
+            embeddings: None,
+            camera: None,
+        };
+        let read = read_embeddings(&plain, &cfg, &motion, false);
+        let rows = read_embeddings(&plain, &cfg, &motion, true);
+        let used = used_detections(&dets, first, last, image, &cfg);
+        let count = |m: &[bool]| m.iter().filter(|&&b| b).count();
+        // Stacked cosines read a subset of the boxes TrackletNet's rows would (fewer: some
+        // tracklets are longer than MEAN_BOXES + 2 * END_BOXES), and those a subset of the
+        // filtered detections.
+        assert!(read.iter().zip(&rows).all(|(&r, &a)| !r || a));
+        assert!(rows.iter().zip(&used).all(|(&r, &u)| !r || u));
+        assert!(
+            count(&read) < count(&rows) && count(&rows) <= count(&used),
+            "{} / {} / {} rows",
+            count(&read),
+            count(&rows),
+            count(&used)
+        );
+        // With the gate on, every filtered detection is read.
+        let gated = TrackerConfig {
+            appearance_gate: 0.1,
+            ..cfg.clone()
+        };
+        assert_eq!(read_embeddings(&plain, &gated, &motion, false), used);
+
+        let mix = Mixer::new(dets.len(), 8, 5);
+        let mix = |keep: &dyn Fn(usize) -> bool| mix.mix(keep);
+        let app_model = stacking_model();
+        let scorer = crate::cost::MotionCost { cfg: cfg.clone() };
+        let run = |emb: &Embeddings| {
+            let seq = Sequence {
+                embeddings: Some(emb),
+                ..plain
+            };
+            let out = track(&seq, &cfg, &scorer, &motion, Some(&app_model)).unwrap();
+            (out.records, out.costs)
+        };
+        let all = run(&mix(&|_| true));
+        // Other values in the unread rows change nothing, not even an edge cost...
+        assert_eq!(all, run(&mix(&|i| read[i])));
+        // ...while other values in the read rows change the costs.
+        assert_ne!(all.1, run(&mix(&|i| !read[i])).1);
+    }
+
     #[test]
     fn only_the_used_detections_embeddings_are_read() {
         use crate::appearance::Embeddings;
@@ -614,27 +777,9 @@ mod tests {
             "{dropped} detections of the window filtered out"
         );
 
-        let dim = 16;
-        let mut rng = crate::rng::Rng::new(3);
-        let mut random =
-            |n: usize| -> Vec<f32> { (0..n * dim).map(|_| rng.normal() as f32).collect() };
-        let base = random(dets.len());
-        let other = random(dets.len());
-        // `keep(i)`: row i from `base`, else from `other`.
-        let mix = |keep: &dyn Fn(usize) -> bool| -> Embeddings {
-            let mut v = base.clone();
-            for i in (0..dets.len()).filter(|&i| !keep(i)) {
-                v[i * dim..(i + 1) * dim].copy_from_slice(&other[i * dim..(i + 1) * dim]);
-            }
-            Embeddings::new(dim, v).unwrap()
-        };
-        let app_model = LinearModel {
-            mean: vec![0.0; 3],
-            std: vec![1.0; 3],
-            weights: vec![1.0, 3.0, 3.0],
-            bias: 0.0,
-            jitter_power: 0.0,
-        };
+        let mix = Mixer::new(dets.len(), 16, 3);
+        let mix = |keep: &dyn Fn(usize) -> bool| mix.mix(keep);
+        let app_model = stacking_model();
         let scorer = crate::cost::MotionCost { cfg: cfg.clone() };
         let motion = crate::motion::ConstantVelocity { frames: 5 };
         let run = |emb: &Embeddings| {
