@@ -224,9 +224,8 @@ pub fn track_sequence(
     // Only the detections whose embeddings the output depends on are embedded (the cache keeps
     // the others a run has embedded before).
     let emb = match app {
-        Some((a, _)) => {
-            let read =
-                tnt_track::read_embeddings(&input, cfg, &motion, scorer.reads_appearance(true));
+        Some((a, app_model)) => {
+            let read = tnt_track::read_embeddings(&input, cfg, scorer, &motion, Some(app_model));
             a.sequence(seq, &det_path, &dets, Some(&read))?
         }
         None => None,

@@ -426,25 +426,28 @@ fn window_members(dets: &[Detection], windows: Vec<(u32, u32)>) -> Vec<((u32, u3
 }
 
 /// Which of `seq.detections` the tracker's output depends on the embeddings of, when [`track`]
-/// runs on `seq` with `cfg` and `motion` (`seq.embeddings` is not read). With `appearance_gate`
-/// on, every detection [`used_detections`] names (the gate compares candidate matches frame to
-/// frame). Otherwise embeddings enter only the edge costs, and neither the tracklets nor the
-/// graph depend on them, so only tracklets with a graph edge count: every box of theirs when
-/// `scorer_rows` (the edge scorer reads appearance rows: TrackletNet with appearance), else the
-/// boxes the stacked cosines read ([`read_positions`](crate::appearance::read_positions)). This
-/// runs the tracklet and graph stages once more, without embeddings (milliseconds), so that only
-/// those rows need computing.
+/// runs on `seq` with the same `cfg`, `scorer`, `motion` and `app_model` (`seq.embeddings` is not
+/// read). With `appearance_gate` on, every detection [`used_detections`] names (the gate compares
+/// candidate matches frame to frame). Otherwise embeddings enter only the edge costs, and neither
+/// the tracklets nor the graph depend on them, so only tracklets with a graph edge count: every
+/// box of theirs when the scorer reads appearance rows (TrackletNet with appearance), else the
+/// boxes the stacked cosines read ([`read_positions`](crate::appearance::read_positions)), and
+/// none when nothing reads embeddings. This runs the tracklet and graph stages once more, without
+/// embeddings (milliseconds), so that only those rows need computing.
 pub fn read_embeddings(
     seq: &Sequence,
     cfg: &TrackerConfig,
+    scorer: &dyn EdgeScorer,
     motion: &dyn MotionModel,
-    scorer_rows: bool,
+    app_model: Option<&LinearModel>,
 ) -> Vec<bool> {
     if cfg.appearance_gate > 0.0 {
         return used_detections(seq.detections, seq.first, seq.last, seq.image, cfg);
     }
+    let rows = scorer.reads_appearance(true);
+    let cosines = app_model.is_some() && stacks(cfg, scorer, true);
     let mut read = vec![false; seq.detections.len()];
-    if seq.first > seq.last {
+    if seq.first > seq.last || !(rows || cosines) {
         return read;
     }
     let windows = segments(seq.detections, seq.first, seq.last, cfg);
@@ -463,7 +466,7 @@ pub fn read_embeddings(
         }
         for (t, _) in work.iter().zip(has_edge).filter(|(_, e)| *e) {
             let n = t.sources.len();
-            let positions = if scorer_rows {
+            let positions = if rows {
                 (0..n).collect()
             } else {
                 crate::appearance::read_positions(n)
@@ -505,6 +508,16 @@ pub fn segments(dets: &[Detection], first: u32, last: u32, cfg: &TrackerConfig) 
         }
     }
     out
+}
+
+/// Whether an appearance model (when one is given) is stacked on `scorer`'s costs
+/// (`cfg.app_stack`; `auto`: when the scorer does not read appearance itself).
+fn stacks(cfg: &TrackerConfig, scorer: &dyn EdgeScorer, with_embeddings: bool) -> bool {
+    match cfg.app_stack {
+        AppStack::Auto => !scorer.reads_appearance(with_embeddings),
+        AppStack::On => true,
+        AppStack::Off => false,
+    }
 }
 
 /// [`track`] on one window, whatever its empty stretches (`seq`'s embeddings, if any, already
@@ -551,12 +564,7 @@ fn track_window(
         seq.image.unwrap_or(ASSUMED_IMAGE),
         emb.as_ref(),
     )?;
-    let stack = match cfg.app_stack {
-        AppStack::Auto => !scorer.reads_appearance(emb.is_some()),
-        AppStack::On => true,
-        AppStack::Off => false,
-    };
-    if let (Some(e), Some(m), true) = (&emb, app_model, stack) {
+    if let (Some(e), Some(m), true) = (&emb, app_model, stacks(cfg, scorer, emb.is_some())) {
         stack_appearance(work, &graph, e, m, &mut costs);
     }
     if cfg.edge_offset != 0.0 {
@@ -642,6 +650,25 @@ mod tests {
         }
     }
 
+    /// A scorer that says it reads appearance rows (as TrackletNet with appearance does).
+    struct RowsScorer<'a>(&'a dyn EdgeScorer);
+
+    impl EdgeScorer for RowsScorer<'_> {
+        fn costs(
+            &self,
+            tracklets: &[Tracklet],
+            graph: &crate::graph::Graph,
+            image: (f64, f64),
+            emb: Option<&crate::appearance::Embeddings>,
+        ) -> Result<Vec<f64>, TrackError> {
+            self.0.costs(tracklets, graph, image, emb)
+        }
+
+        fn reads_appearance(&self, with_embeddings: bool) -> bool {
+            with_embeddings
+        }
+    }
+
     /// An appearance model that weighs both cosines strongly.
     fn stacking_model() -> LinearModel {
         LinearModel {
@@ -681,8 +708,10 @@ mod tests {
             embeddings: None,
             camera: None,
         };
-        let read = read_embeddings(&plain, &cfg, &motion, false);
-        let rows = read_embeddings(&plain, &cfg, &motion, true);
+        let scorer = crate::cost::MotionCost { cfg: cfg.clone() };
+        let app_model = stacking_model();
+        let read = read_embeddings(&plain, &cfg, &scorer, &motion, Some(&app_model));
+        let rows = read_embeddings(&plain, &cfg, &RowsScorer(&scorer), &motion, None);
         let used = used_detections(&dets, first, last, image, &cfg);
         let count = |m: &[bool]| m.iter().filter(|&&b| b).count();
         // Stacked cosines read a subset of the boxes TrackletNet's rows would (fewer: some
@@ -702,12 +731,23 @@ mod tests {
             appearance_gate: 0.1,
             ..cfg.clone()
         };
-        assert_eq!(read_embeddings(&plain, &gated, &motion, false), used);
+        assert_eq!(
+            read_embeddings(&plain, &gated, &scorer, &motion, Some(&app_model)),
+            used
+        );
+        // Nothing reads embeddings without an appearance model, or with stacking off.
+        let off = TrackerConfig {
+            app_stack: AppStack::Off,
+            ..cfg.clone()
+        };
+        for (c, m) in [(&cfg, None), (&off, Some(&app_model))] {
+            assert!(read_embeddings(&plain, c, &scorer, &motion, m)
+                .iter()
+                .all(|&r| !r));
+        }
 
         let mix = Mixer::new(dets.len(), 8, 5);
         let mix = |keep: &dyn Fn(usize) -> bool| mix.mix(keep);
-        let app_model = stacking_model();
-        let scorer = crate::cost::MotionCost { cfg: cfg.clone() };
         let run = |emb: &Embeddings| {
             let seq = Sequence {
                 embeddings: Some(emb),
