@@ -225,7 +225,8 @@ pub fn track_sequence(
     // the others a run has embedded before).
     let emb = match app {
         Some((a, app_model)) => {
-            let read = tnt_track::read_embeddings(&input, cfg, scorer, &motion, Some(app_model));
+            let read = tnt_track::read_embeddings(&input, cfg, scorer, &motion, Some(app_model))
+                .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))?;
             a.sequence(seq, &det_path, &dets, Some(&read))?
         }
         None => None,

@@ -433,22 +433,30 @@ fn window_members(dets: &[Detection], windows: Vec<(u32, u32)>) -> Vec<((u32, u3
 /// box of theirs when the scorer reads appearance rows (TrackletNet with appearance), else the
 /// boxes the stacked cosines read ([`read_positions`](crate::appearance::read_positions)), and
 /// none when nothing reads embeddings. This runs the tracklet and graph stages once more, without
-/// embeddings (milliseconds), so that only those rows need computing.
+/// embeddings (milliseconds), so that only those rows need computing. Fails, as [`track`] does,
+/// when `cfg` is invalid.
 pub fn read_embeddings(
     seq: &Sequence,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
     motion: &dyn MotionModel,
     app_model: Option<&LinearModel>,
-) -> Vec<bool> {
+) -> Result<Vec<bool>, TrackError> {
+    cfg.validate()?;
     if cfg.appearance_gate > 0.0 {
-        return used_detections(seq.detections, seq.first, seq.last, seq.image, cfg);
+        return Ok(used_detections(
+            seq.detections,
+            seq.first,
+            seq.last,
+            seq.image,
+            cfg,
+        ));
     }
     let rows = scorer.reads_appearance(true);
     let cosines = app_model.is_some() && stacks(cfg, scorer, true);
     let mut read = vec![false; seq.detections.len()];
     if seq.first > seq.last || !(rows || cosines) {
-        return read;
+        return Ok(read);
     }
     let windows = segments(seq.detections, seq.first, seq.last, cfg);
     for ((first, last), idx) in window_members(seq.detections, windows) {
@@ -476,7 +484,7 @@ pub fn read_embeddings(
             }
         }
     }
-    read
+    Ok(read)
 }
 
 /// Windows of frames `first..=last` that can be tracked apart: a window ends where the next
@@ -710,8 +718,8 @@ mod tests {
         };
         let scorer = crate::cost::MotionCost { cfg: cfg.clone() };
         let app_model = stacking_model();
-        let read = read_embeddings(&plain, &cfg, &scorer, &motion, Some(&app_model));
-        let rows = read_embeddings(&plain, &cfg, &RowsScorer(&scorer), &motion, None);
+        let read = read_embeddings(&plain, &cfg, &scorer, &motion, Some(&app_model)).unwrap();
+        let rows = read_embeddings(&plain, &cfg, &RowsScorer(&scorer), &motion, None).unwrap();
         let used = used_detections(&dets, first, last, image, &cfg);
         let count = |m: &[bool]| m.iter().filter(|&&b| b).count();
         // Stacked cosines read a subset of the boxes TrackletNet's rows would (fewer: some
@@ -732,9 +740,15 @@ mod tests {
             ..cfg.clone()
         };
         assert_eq!(
-            read_embeddings(&plain, &gated, &scorer, &motion, Some(&app_model)),
+            read_embeddings(&plain, &gated, &scorer, &motion, Some(&app_model)).unwrap(),
             used
         );
+        // An invalid setting is an error, as in `track`.
+        let bad = TrackerConfig {
+            appearance_gate: 5.0,
+            ..cfg.clone()
+        };
+        assert!(read_embeddings(&plain, &bad, &scorer, &motion, None).is_err());
         // Nothing reads embeddings without an appearance model, or with stacking off.
         let off = TrackerConfig {
             app_stack: AppStack::Off,
@@ -742,6 +756,7 @@ mod tests {
         };
         for (c, m) in [(&cfg, None), (&off, Some(&app_model))] {
             assert!(read_embeddings(&plain, c, &scorer, &motion, m)
+                .unwrap()
                 .iter()
                 .all(|&r| !r));
         }
