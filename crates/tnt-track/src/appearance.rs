@@ -30,11 +30,18 @@ pub fn mean_positions(n: usize) -> impl Iterator<Item = usize> {
     })
 }
 
+/// The positions (into a tracklet of `n` boxes) averaged into its head and tail appearance: its
+/// first and last [`END_BOXES`] (all of them, twice, when it is shorter).
+fn end_positions(n: usize) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
+    let k = END_BOXES.min(n);
+    (0..k, n - k..n)
+}
+
 /// The positions (into a tracklet of `n` boxes) whose embeddings [`track_appearance`] reads: its
 /// first and last [`END_BOXES`] and its [`mean_positions`], in increasing order, each once.
 pub fn read_positions(n: usize) -> Vec<usize> {
-    let k = END_BOXES.min(n);
-    let mut p: Vec<usize> = (0..k).chain(n - k..n).chain(mean_positions(n)).collect();
+    let (head, tail) = end_positions(n);
+    let mut p: Vec<usize> = head.chain(tail).chain(mean_positions(n)).collect();
     p.sort_unstable();
     p.dedup();
     p
@@ -149,20 +156,23 @@ pub struct TrackAppearance {
 /// Summarises tracklet `t` (whose `sources` index `emb`).
 pub fn track_appearance(t: &Tracklet, emb: &Embeddings) -> TrackAppearance {
     let d = emb.dim();
-    let avg = |idx: &[usize]| {
+    // The normalised mean of the embeddings at these positions of the tracklet.
+    let avg = |positions: &mut dyn Iterator<Item = usize>| {
         let mut v = vec![0.0f32; d];
-        for &i in idx {
-            v.iter_mut().zip(emb.row(i)).for_each(|(a, b)| *a += b);
+        for p in positions {
+            v.iter_mut()
+                .zip(emb.row(t.sources[p]))
+                .for_each(|(a, b)| *a += b);
         }
         normalise(&mut v);
         v
     };
     let n = t.sources.len();
-    let k = END_BOXES.min(n);
+    let (mut head, mut tail) = end_positions(n);
     TrackAppearance {
-        head: avg(&t.sources[..k]),
-        tail: avg(&t.sources[n - k..]),
-        mean: avg(&mean_positions(n).map(|p| t.sources[p]).collect::<Vec<_>>()),
+        head: avg(&mut head),
+        tail: avg(&mut tail),
+        mean: avg(&mut mean_positions(n)),
     }
 }
 

@@ -761,8 +761,7 @@ mod tests {
                 .all(|&r| !r));
         }
 
-        let mix = Mixer::new(dets.len(), 8, 5);
-        let mix = |keep: &dyn Fn(usize) -> bool| mix.mix(keep);
+        let mixer = Mixer::new(dets.len(), 8, 5);
         let run = |emb: &Embeddings| {
             let seq = Sequence {
                 embeddings: Some(emb),
@@ -771,11 +770,11 @@ mod tests {
             let out = track(&seq, &cfg, &scorer, &motion, Some(&app_model)).unwrap();
             (out.records, out.costs)
         };
-        let all = run(&mix(&|_| true));
+        let all = run(&mixer.mix(&|_| true));
         // Other values in the unread rows change nothing, not even an edge cost...
-        assert_eq!(all, run(&mix(&|i| read[i])));
+        assert_eq!(all, run(&mixer.mix(&|i| read[i])));
         // ...while other values in the read rows change the costs.
-        assert_ne!(all.1, run(&mix(&|i| !read[i])).1);
+        assert_ne!(all.1, run(&mixer.mix(&|i| !read[i])).1);
     }
 
     #[test]
@@ -832,8 +831,7 @@ mod tests {
             "{dropped} detections of the window filtered out"
         );
 
-        let mix = Mixer::new(dets.len(), 16, 3);
-        let mix = |keep: &dyn Fn(usize) -> bool| mix.mix(keep);
+        let mixer = Mixer::new(dets.len(), 16, 3);
         let app_model = stacking_model();
         let scorer = crate::cost::MotionCost { cfg: cfg.clone() };
         let motion = crate::motion::ConstantVelocity { frames: 5 };
@@ -855,11 +853,11 @@ mod tests {
             .unwrap()
             .records
         };
-        let all = run(&mix(&|_| true));
+        let all = run(&mixer.mix(&|_| true));
         // Other values in the rows that are not used change nothing...
-        assert_eq!(all, run(&mix(&|i| used[i])));
+        assert_eq!(all, run(&mixer.mix(&|i| used[i])));
         // ...while other values in the used rows change the result.
-        assert_ne!(all, run(&mix(&|i| !used[i])));
+        assert_ne!(all, run(&mixer.mix(&|i| !used[i])));
     }
 
     #[test]
