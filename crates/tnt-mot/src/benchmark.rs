@@ -97,6 +97,25 @@ fn is_seq(dir: &Path) -> bool {
     dir.join("seqinfo.ini").is_file()
 }
 
+/// The error text for a folder that holds no sequence, with a way on when it looks like a sequence without seqinfo.ini.
+fn no_sequence_msg(root: &Path) -> String {
+    let base = "no sequence found (a sequence is a folder with a seqinfo.ini)";
+    let det = root.join("det/det.txt");
+    let seqinfo =
+        "write a seqinfo.ini ([Sequence] with name, seqLength, frameRate, imWidth, imHeight)";
+    if det.is_file() {
+        format!(
+            "{base}; this folder has det/det.txt but no seqinfo.ini: track the file itself \
+             (`tnt track {} --image-size WxH`), or {seqinfo}",
+            det.display()
+        )
+    } else if root.join("gt/gt.txt").is_file() {
+        format!("{base}; this folder has gt/gt.txt but no seqinfo.ini: {seqinfo}")
+    } else {
+        base.into()
+    }
+}
+
 fn child_seqs(dir: &Path) -> Result<Vec<PathBuf>> {
     let rd = std::fs::read_dir(dir).map_err(|e| MotError::io(dir, e))?;
     let mut v: Vec<PathBuf> = rd
@@ -128,7 +147,7 @@ pub fn discover(root: &Path, only: Option<&[String]>) -> Result<Vec<SeqDir>> {
     if dirs.is_empty() {
         return Err(MotError::Layout {
             path: root.to_path_buf(),
-            msg: "no sequence found (a sequence is a folder with a seqinfo.ini)".into(),
+            msg: no_sequence_msg(root),
         });
     }
     let seqs = dirs

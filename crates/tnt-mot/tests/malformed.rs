@@ -206,6 +206,22 @@ fn missing_files_name_the_path() {
     assert!(e.to_string().contains("/nonexistent"), "{e}");
 }
 
+#[test]
+fn a_folder_with_detections_but_no_seqinfo_is_told_how_to_go_on() {
+    let dir = std::env::temp_dir().join(format!("tnt-noseqinfo-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("det")).unwrap();
+    let e = tnt_mot::discover(&dir, None).unwrap_err().to_string();
+    assert!(
+        e.ends_with("(a sequence is a folder with a seqinfo.ini)"),
+        "{e}"
+    );
+    std::fs::write(dir.join("det/det.txt"), "1,-1,10,10,50,100,0.9\n").unwrap();
+    let e = tnt_mot::discover(&dir, None).unwrap_err().to_string();
+    assert!(e.contains("has det/det.txt but no seqinfo.ini"), "{e}");
+    assert!(e.contains("det/det.txt --image-size WxH"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
 
