@@ -13,13 +13,15 @@ use crate::net::ReidNet;
 use crate::weights::{ReidWeights, DIM};
 
 /// Crops per network batch by default.
-pub const DEFAULT_BATCH: usize = 64;
+pub const DEFAULT_BATCH: usize = 32;
 
 /// A native CPU network that runs in place of burn's.
 #[cfg(target_arch = "x86_64")]
 enum CpuNet {
     /// bf16 on AVX-512 BF16.
     Bf16(crate::fast::FastNet),
+    /// i16 on AVX2 + FMA.
+    I16(crate::fast16::I16Net),
     /// fp32 on AVX2 + FMA.
     Fp32(crate::fast32::Fp32Net),
 }
@@ -30,6 +32,7 @@ impl CpuNet {
     fn name(&self) -> &'static str {
         match self {
             CpuNet::Bf16(_) => "bf16-avx512",
+            CpuNet::I16(_) => "i16-avx2",
             CpuNet::Fp32(_) => "fp32-avx2",
         }
     }
@@ -38,14 +41,16 @@ impl CpuNet {
     fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
         match self {
             CpuNet::Bf16(f) => f.embed(crops, n),
+            CpuNet::I16(f) => f.embed(crops, n),
             CpuNet::Fp32(f) => f.embed(crops, n),
         }
     }
 }
 
 /// The re-ID network with its batch size and weight fingerprint. On the CPU it runs the bf16
-/// [`crate::FastNet`] where the CPU has AVX-512 BF16, else the fp32 [`crate::Fp32Net`] where it has
-/// AVX2 and FMA, unless the burn network is asked for (`TNT_REID_BACKEND=burn`).
+/// [`crate::FastNet`] where the CPU has AVX-512 BF16, else the 16-bit integer [`crate::I16Net`] where
+/// it has AVX2 and FMA, unless the fp32 [`crate::Fp32Net`] (`TNT_REID_BACKEND=fp32`) or the burn
+/// network (`TNT_REID_BACKEND=burn`) is asked for.
 pub struct Embedder {
     net: ReidNet,
     #[cfg(target_arch = "x86_64")]
@@ -80,8 +85,9 @@ impl Embedder {
         Self::with_backend(weights, device, !burn_only)
     }
 
-    /// An embedder that uses a native CPU network (bf16 on AVX-512 BF16, else fp32 on AVX2 + FMA) if
-    /// `fast`, `device` is the CPU and the CPU supports one, else burn on `device`.
+    /// An embedder that uses a native CPU network (bf16 on AVX-512 BF16, else i16 on AVX2 + FMA, or
+    /// fp32 there with `TNT_REID_BACKEND=fp32`) if `fast`, `device` is the CPU and the CPU supports
+    /// one, else burn on `device`.
     pub fn with_backend(
         weights: &ReidWeights,
         device: &burn::tensor::Device,
@@ -95,9 +101,15 @@ impl Embedder {
             net: ReidNet::new(weights, device),
             #[cfg(target_arch = "x86_64")]
             fast: if fast {
-                crate::fast::FastNet::new(weights)
-                    .map(CpuNet::Bf16)
-                    .or_else(|| crate::fast32::Fp32Net::new(weights).map(CpuNet::Fp32))
+                let fp32 = || crate::fast32::Fp32Net::new(weights).map(CpuNet::Fp32);
+                if std::env::var("TNT_REID_BACKEND").is_ok_and(|v| v == "fp32") {
+                    fp32()
+                } else {
+                    crate::fast::FastNet::new(weights)
+                        .map(CpuNet::Bf16)
+                        .or_else(|| crate::fast16::I16Net::new(weights).map(CpuNet::I16))
+                        .or_else(fp32)
+                }
             } else {
                 None
             },
@@ -106,7 +118,7 @@ impl Embedder {
         }
     }
 
-    /// Which network runs: `"bf16-avx512"`, `"fp32-avx2"` or `"burn"`.
+    /// Which network runs: `"bf16-avx512"`, `"i16-avx2"`, `"fp32-avx2"` or `"burn"`.
     pub fn backend(&self) -> &'static str {
         #[cfg(target_arch = "x86_64")]
         if let Some(f) = &self.fast {
@@ -120,6 +132,7 @@ impl Embedder {
         let numerics = match self.backend() {
             "burn" => 0,
             "bf16-avx512" => 1,
+            "i16-avx2" => 3,
             _ => 2,
         };
         self.fingerprint ^ numerics

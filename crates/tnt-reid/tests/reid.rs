@@ -152,7 +152,7 @@ fn embeddings_agree_with_the_numpy_oracle_on_real_crops() {
     let ours = burn.embed_crops(&crops);
     assert_eq!(ours.len(), n * DIM);
     // The native CPU network: bf16 where this CPU has AVX-512 BF16 (it must stay within cosine
-    // 0.999), else fp32 where it has AVX2 and FMA (within 0.9999, as burn's fp32).
+    // 0.999), else i16 where it has AVX2 and FMA (within 0.9999, as burn's fp32).
     let fast = Embedder::with_backend(&w, &dev, true);
     let fast_emb = (fast.backend() != "burn").then(|| fast.embed_crops(&crops));
     let fast_floor = if fast.backend() == "bf16-avx512" {
@@ -238,33 +238,72 @@ fn embeddings_agree_with_the_numpy_oracle_on_real_crops() {
     assert!(c01 < 0.99, "two different crops embed alike: {c01}");
 }
 
+/// Checks a native network's `embed` against burn on real crops (cosine 0.99999 or more) and for
+/// any batch: one crop alone, three (rows that do not fill the 6-row kernel) and the crops in
+/// reverse order give the same vectors, bit for bit (each output pixel's sums run in the same
+/// order whatever the batch, and activations are scaled per image), and no crops give none.
+/// Also embeds a crop of +-1,000 values, far outside the normalised range: it must stay finite
+/// and within cosine 0.999 of burn (no overflow).
 #[cfg(target_arch = "x86_64")]
-#[test]
-fn the_fp32_network_matches_burn_for_any_batch_size() {
+fn check_native_network(embed: impl Fn(&[f32], usize) -> Vec<f32>) {
     let w = weights();
-    let Some(net) = tnt_reid::Fp32Net::new(&w) else {
-        eprintln!("note: this CPU lacks AVX2 + FMA; the fp32 network was not checked");
-        return;
-    };
+    let burn = Embedder::with_backend(&w, &tnt_reid::cpu_device(), false);
     let crops = real_crops(10);
     let n = crops.len() / CROP_LEN;
-    let burn = Embedder::with_backend(&w, &tnt_reid::cpu_device(), false).embed_crops(&crops);
-    let all = net.embed(&crops, n);
+    let reference = burn.embed_crops(&crops);
+    let all = embed(&crops, n);
     assert_eq!(all.len(), n * DIM);
     for i in 0..n {
-        let c = cosine(&all[i * DIM..(i + 1) * DIM], &burn[i * DIM..(i + 1) * DIM]);
+        let c = cosine(
+            &all[i * DIM..(i + 1) * DIM],
+            &reference[i * DIM..(i + 1) * DIM],
+        );
         assert!(c >= 0.99999, "crop {i}: cosine {c} to burn");
     }
-    // One crop alone, and three (rows that do not fill the 6-row kernel), give the same vectors as
-    // the whole batch: each output pixel's sums run in the same order whatever the batch.
     for k in [1, 3] {
         assert_eq!(
-            net.embed(&crops[..k * CROP_LEN], k),
+            embed(&crops[..k * CROP_LEN], k),
             all[..k * DIM],
             "{k} crops"
         );
     }
-    assert!(net.embed(&[], 0).is_empty());
+    let rev: Vec<f32> = crops.chunks(CROP_LEN).rev().flatten().copied().collect();
+    let back = embed(&rev, n);
+    for i in 0..n {
+        assert_eq!(
+            back[(n - 1 - i) * DIM..(n - i) * DIM],
+            all[i * DIM..(i + 1) * DIM],
+            "crop {i} in reverse order"
+        );
+    }
+    let wild: Vec<f32> = (0..CROP_LEN)
+        .map(|i| if (i * 7919) % 3 == 0 { 1000.0 } else { -1000.0 })
+        .collect();
+    let ours = embed(&wild, 1);
+    assert!(ours.iter().all(|v| v.is_finite()));
+    let c = cosine(&ours, &burn.embed_crops(&wild));
+    assert!(c >= 0.999, "a wild crop: cosine {c} to burn");
+    assert!(embed(&[], 0).is_empty());
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_fp32_network_matches_burn_for_any_batch_size() {
+    let Some(net) = tnt_reid::Fp32Net::new(&weights()) else {
+        eprintln!("note: this CPU lacks AVX2 + FMA; the fp32 network was not checked");
+        return;
+    };
+    check_native_network(|c, n| net.embed(c, n));
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_i16_network_matches_burn_for_any_batch_size() {
+    let Some(net) = tnt_reid::I16Net::new(&weights()) else {
+        eprintln!("note: this CPU lacks AVX2 + FMA; the i16 network was not checked");
+        return;
+    };
+    check_native_network(|c, n| net.embed(c, n));
 }
 
 fn mini_seq(dir: &Path, det: &str) -> tnt_mot::SeqDir {
