@@ -3,8 +3,8 @@
 //! multiply-adds per 32-bit lane, fp32 accumulation), activations kept channel-last. Twice the
 //! arithmetic rate of fp32 FMA on the same registers; embeddings stay within cosine 0.999 of the
 //! fp32 network (checked by the tests). [`FastNet::new`] returns `None` on CPUs without the
-//! instructions, where [`crate::fast32`]'s fp32 network (which shares [`forward`] and [`chunk_gemm`])
-//! or the burn network is used instead.
+//! instructions, where [`crate::fast16`]'s i16 network (which shares [`forward`]), [`crate::fast32`]'s
+//! fp32 one (which shares [`forward`] and [`chunk_gemm`]) or the burn network is used instead.
 
 use rayon::prelude::*;
 

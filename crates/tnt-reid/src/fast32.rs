@@ -1,5 +1,6 @@
-//! A fast fp32 CPU forward pass of the re-ID network for x86-64 with AVX2 and FMA, the CPUs
-//! without AVX-512 BF16: every convolution is an im2col GEMM in fp32, multiplied with
+//! A fast fp32 CPU forward pass of the re-ID network for x86-64 with AVX2 and FMA, used on CPUs
+//! without AVX-512 BF16 when `TNT_REID_BACKEND=fp32` asks for it (else [`crate::fast16`]'s i16
+//! network runs there): every convolution is an im2col GEMM in fp32, multiplied with
 //! `vfmadd231ps` by a 6 x 16 micro-kernel (12 accumulator registers), activations channel-last, as
 //! in [`crate::fast`]. Embeddings agree with the fp32 burn network to rounding (checked by the
 //! tests). [`Fp32Net::new`] returns `None` on CPUs without the instructions.
