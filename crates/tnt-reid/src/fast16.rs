@@ -9,6 +9,7 @@
 use rayon::prelude::*;
 
 use crate::fast::{forward, out_size, taps, Act};
+use crate::fast32::store_row;
 use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights};
 
 /// Output pixels per micro-kernel call.
@@ -177,22 +178,12 @@ unsafe fn kernel(
     let c1 = _mm256_loadu_ps(cs.add(8));
     let b0 = _mm256_loadu_ps(bias);
     let b1 = _mm256_loadu_ps(bias.add(8));
-    let zero = _mm256_setzero_ps();
     for (r, accr) in acc.iter().enumerate().take(rows) {
-        let o = out.add(r * ldo);
         let s = _mm256_set1_ps(*rs.add(r));
-        let mut v0 = _mm256_fmadd_ps(_mm256_cvtepi32_ps(accr[0]), _mm256_mul_ps(s, c0), b0);
-        let mut v1 = _mm256_fmadd_ps(_mm256_cvtepi32_ps(accr[1]), _mm256_mul_ps(s, c1), b1);
-        if !res.is_null() {
-            v0 = _mm256_add_ps(v0, _mm256_loadu_ps(res.add(r * ldo)));
-            v1 = _mm256_add_ps(v1, _mm256_loadu_ps(res.add(r * ldo + 8)));
-        }
-        if relu {
-            v0 = _mm256_max_ps(v0, zero);
-            v1 = _mm256_max_ps(v1, zero);
-        }
-        _mm256_storeu_ps(o, v0);
-        _mm256_storeu_ps(o.add(8), v1);
+        let v0 = _mm256_fmadd_ps(_mm256_cvtepi32_ps(accr[0]), _mm256_mul_ps(s, c0), b0);
+        let v1 = _mm256_fmadd_ps(_mm256_cvtepi32_ps(accr[1]), _mm256_mul_ps(s, c1), b1);
+        let res_row = if res.is_null() { res } else { res.add(r * ldo) };
+        store_row(out.add(r * ldo), v0, v1, res_row, relu);
     }
 }
 
@@ -218,21 +209,23 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
             }
         })
         .collect();
-    // The quantised input, one i16 per value (as u16 bits).
-    let mut xq = vec![0u16; x.data.len()];
-    xq.par_chunks_mut(plane)
-        .zip(x.data.par_chunks(plane))
-        .zip(&iscale)
-        .for_each(|((q, v), &sc)| unsafe { quantise(v, 1.0 / sc, q) });
+    // The quantised input, one i16 per value, written once into u32 words: read as channel pairs
+    // when the channels are even, else as single u16 values (x86-64 is little-endian, so the
+    // pair's first value is the word's low half, as the weights are packed).
+    let len = x.data.len();
+    let mut xp = vec![0u32; len.div_ceil(2)];
+    {
+        // SAFETY: the u16 view lies within the words' bytes (u16 aligns within u32), and `xp`
+        // is not touched otherwise while the view lives.
+        let q = unsafe { std::slice::from_raw_parts_mut(xp.as_mut_ptr().cast::<u16>(), len) };
+        q.par_chunks_mut(plane)
+            .zip(x.data.par_chunks(plane))
+            .zip(&iscale)
+            .for_each(|((q, v), &sc)| unsafe { quantise(v, 1.0 / sc, q) });
+    }
+    // SAFETY: as above, a shared view beside the shared reads of `xp` below.
+    let xq: &[u16] = unsafe { std::slice::from_raw_parts(xp.as_ptr().cast::<u16>(), len) };
     let even = c.is_multiple_of(2);
-    // With even channels, the same values as channel pairs, one u32 each.
-    let xp: Vec<u32> = if even {
-        xq.chunks_exact(2)
-            .map(|q| q[0] as u32 | (q[1] as u32) << 16)
-            .collect()
-    } else {
-        Vec::new()
-    };
     let mut out = vec![0.0f32; m * cout];
     // Rows per parallel chunk: about 256 KB of A, a multiple of MR.
     let chunk_rows = ((256 * 1024) / (kpairs * MR * 4)).clamp(1, 64) * MR;

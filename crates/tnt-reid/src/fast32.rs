@@ -85,22 +85,37 @@ unsafe fn kernel(
     }
     let b0 = _mm256_loadu_ps(bias);
     let b1 = _mm256_loadu_ps(bias.add(8));
-    let zero = _mm256_setzero_ps();
     for (r, accr) in acc.iter().enumerate().take(rows) {
-        let o = out.add(r * ldo);
-        let mut v0 = _mm256_add_ps(accr[0], b0);
-        let mut v1 = _mm256_add_ps(accr[1], b1);
-        if !res.is_null() {
-            v0 = _mm256_add_ps(v0, _mm256_loadu_ps(res.add(r * ldo)));
-            v1 = _mm256_add_ps(v1, _mm256_loadu_ps(res.add(r * ldo + 8)));
-        }
-        if relu {
-            v0 = _mm256_max_ps(v0, zero);
-            v1 = _mm256_max_ps(v1, zero);
-        }
-        _mm256_storeu_ps(o, v0);
-        _mm256_storeu_ps(o.add(8), v1);
+        let v0 = _mm256_add_ps(accr[0], b0);
+        let v1 = _mm256_add_ps(accr[1], b1);
+        let res_row = if res.is_null() { res } else { res.add(r * ldo) };
+        store_row(out.add(r * ldo), v0, v1, res_row, relu);
     }
+}
+
+/// Stores one output row of 16 channels, `v0` and `v1`, at `o`, after adding the residual row
+/// `res` (if not null) and applying ReLU (if `relu`): the epilogue of the AVX2 kernels.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(crate) unsafe fn store_row(
+    o: *mut f32,
+    mut v0: std::arch::x86_64::__m256,
+    mut v1: std::arch::x86_64::__m256,
+    res: *const f32,
+    relu: bool,
+) {
+    use std::arch::x86_64::*;
+    if !res.is_null() {
+        v0 = _mm256_add_ps(v0, _mm256_loadu_ps(res));
+        v1 = _mm256_add_ps(v1, _mm256_loadu_ps(res.add(8)));
+    }
+    if relu {
+        let zero = _mm256_setzero_ps();
+        v0 = _mm256_max_ps(v0, zero);
+        v1 = _mm256_max_ps(v1, zero);
+    }
+    _mm256_storeu_ps(o, v0);
+    _mm256_storeu_ps(o.add(8), v1);
 }
 
 /// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (channel-last f32) by `pc`;
