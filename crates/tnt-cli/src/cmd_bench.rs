@@ -247,9 +247,10 @@ pub struct BenchEmbedArgs {
     /// Crops to embed per repetition (at least 1).
     #[arg(long, default_value_t = 256, value_parser = crate::at_least::<usize>(1))]
     pub crops: usize,
-    /// Crops per forward pass (at least 1).
-    #[arg(long, default_value_t = tnt_reid::DEFAULT_BATCH, value_parser = crate::at_least::<usize>(1))]
-    pub batch: usize,
+    /// Crops per forward pass (at least 1) [default: the network's own, as `tnt track` uses:
+    /// 8 for the i16 and fp32 AVX2 networks, else 32].
+    #[arg(long, value_parser = crate::at_least::<usize>(1))]
+    pub batch: Option<usize>,
     /// Repetitions (the median is reported; at least 1).
     #[arg(long, default_value_t = 3, value_parser = crate::at_least::<usize>(1))]
     pub repeat: usize,
@@ -260,6 +261,10 @@ pub struct BenchEmbedArgs {
     /// comparing against another implementation on exactly these inputs.
     #[arg(long)]
     pub dump: Option<PathBuf>,
+    /// Skip the fp32 burn network on the same crops (the slow part: it is timed as well, and
+    /// the fast network's embeddings are compared with it).
+    #[arg(long)]
+    pub no_reference: bool,
 }
 
 fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
@@ -271,7 +276,9 @@ fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
     })?;
     let weights = crate::appearance::load_reid(&path)?;
     let mut emb = tnt_reid::Embedder::new(&weights, &crate::device::get()?);
-    emb.batch = a.batch.max(1);
+    if let Some(b) = a.batch {
+        emb.batch = b.max(1);
+    }
     // Real crops: the first `crops` detections in frame order.
     let mut crops = Vec::with_capacity(a.crops * CROP_LEN);
     let mut frame = 0;
@@ -321,7 +328,7 @@ fn bench_embed(a: BenchEmbedArgs) -> Result<()> {
         out
     };
     let out = time(&emb);
-    if emb.backend() != "burn" {
+    if emb.backend() != "burn" && !a.no_reference {
         // The fp32 burn network on the same crops, and how close the fast embeddings are to it.
         let mut reference =
             tnt_reid::Embedder::with_backend(&weights, &tnt_reid::cpu_device(), false);

@@ -12,8 +12,12 @@ use crate::error::{io_err, ReidError, Result};
 use crate::net::ReidNet;
 use crate::weights::{ReidWeights, DIM};
 
-/// Crops per network batch by default.
+/// Crops per network batch by default (burn's network and the bf16 one; see [`AVX2_BATCH`]).
 pub const DEFAULT_BATCH: usize = 32;
+/// Crops per batch by default for the i16 and fp32 AVX2 networks: smaller batches keep their
+/// activations in the cache, and on a 2-core AMD EPYC batches of 8 ran fastest (README,
+/// *Appearance*).
+pub const AVX2_BATCH: usize = 8;
 
 /// A native CPU network that runs in place of burn's.
 #[cfg(target_arch = "x86_64")]
@@ -34,6 +38,14 @@ impl CpuNet {
             CpuNet::Bf16(_) => "bf16-avx512",
             CpuNet::I16(_) => "i16-avx2",
             CpuNet::Fp32(_) => "fp32-avx2",
+        }
+    }
+
+    /// The backend's default batch.
+    fn batch(&self) -> usize {
+        match self {
+            CpuNet::Bf16(_) => DEFAULT_BATCH,
+            CpuNet::I16(_) | CpuNet::Fp32(_) => AVX2_BATCH,
         }
     }
 
@@ -97,23 +109,29 @@ impl Embedder {
         // The native networks exist only on x86_64; elsewhere `fast` has nothing to pick.
         #[cfg(not(target_arch = "x86_64"))]
         let _ = fast;
+        #[cfg(target_arch = "x86_64")]
+        let fast_net = if fast {
+            let fp32 = || crate::fast32::Fp32Net::new(weights).map(CpuNet::Fp32);
+            if std::env::var("TNT_REID_BACKEND").is_ok_and(|v| v == "fp32") {
+                fp32()
+            } else {
+                crate::fast::FastNet::new(weights)
+                    .map(CpuNet::Bf16)
+                    .or_else(|| crate::fast16::I16Net::new(weights).map(CpuNet::I16))
+                    .or_else(fp32)
+            }
+        } else {
+            None
+        };
+        #[cfg(target_arch = "x86_64")]
+        let batch = fast_net.as_ref().map_or(DEFAULT_BATCH, CpuNet::batch);
+        #[cfg(not(target_arch = "x86_64"))]
+        let batch = DEFAULT_BATCH;
         Embedder {
             net: ReidNet::new(weights, device),
             #[cfg(target_arch = "x86_64")]
-            fast: if fast {
-                let fp32 = || crate::fast32::Fp32Net::new(weights).map(CpuNet::Fp32);
-                if std::env::var("TNT_REID_BACKEND").is_ok_and(|v| v == "fp32") {
-                    fp32()
-                } else {
-                    crate::fast::FastNet::new(weights)
-                        .map(CpuNet::Bf16)
-                        .or_else(|| crate::fast16::I16Net::new(weights).map(CpuNet::I16))
-                        .or_else(fp32)
-                }
-            } else {
-                None
-            },
-            batch: DEFAULT_BATCH,
+            fast: fast_net,
+            batch,
             fingerprint: weights.fingerprint(),
         }
     }
@@ -132,7 +150,7 @@ impl Embedder {
         let numerics = match self.backend() {
             "burn" => 0,
             "bf16-avx512" => 1,
-            "i16-avx2" => 3,
+            "i16-avx2" => 4,
             _ => 2,
         };
         self.fingerprint ^ numerics

@@ -320,7 +320,8 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
     }
 }
 
-fn maxpool3s2(x: &Act, n: usize) -> Act {
+/// 3x3 max pooling with stride 2 and padding 1 of `x` (`n` images).
+pub(crate) fn maxpool3s2(x: &Act, n: usize) -> Act {
     let (ho, wo) = ((x.h - 1) / 2 + 1, (x.w - 1) / 2 + 1);
     let c = x.c;
     let mut out = vec![f32::NEG_INFINITY; n * ho * wo * c];
@@ -376,19 +377,33 @@ impl FastNet {
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
-        forward(&self.stem, &self.blocks, crops, n, conv)
+        forward_pooled(&self.stem, &self.blocks, crops, n, conv)
     }
 }
 
-/// The network's forward pass with `conv` (convolution + bias, + residual if given, then ReLU if
-/// asked) for each layer: channel-last input, stem, max pool, residual blocks, global average pool
-/// and L2 normalisation. `n` normalised crops (`n x 3 x 128 x 64`, channel-major) in, `n x 512`
-/// out.
+/// [`forward`] with the stem run by `conv` and its max pool after it.
+pub(crate) fn forward_pooled<P>(
+    stem: &P,
+    blocks: &[Block<P>],
+    crops: &[f32],
+    n: usize,
+    conv: impl Fn(&Act, usize, &P, Option<&Act>, bool) -> Act,
+) -> Vec<f32> {
+    let stem_pool = |x: &Act, n: usize, p: &P| maxpool3s2(&conv(x, n, p, None, true), n);
+    forward(stem, blocks, crops, n, stem_pool, &conv)
+}
+
+/// The network's forward pass with `stem_pool` (the stem's convolution + bias + ReLU, then the
+/// 3x3 stride-2 max pool) and `conv` (convolution + bias, + residual if given, then ReLU if
+/// asked) for each later layer: channel-last input, stem and max pool, residual blocks, global
+/// average pool and L2 normalisation. `n` normalised crops (`n x 3 x 128 x 64`, channel-major)
+/// in, `n x 512` out.
 pub(crate) fn forward<P>(
     stem: &P,
     blocks: &[Block<P>],
     crops: &[f32],
     n: usize,
+    stem_pool: impl Fn(&Act, usize, &P) -> Act,
     conv: impl Fn(&Act, usize, &P, Option<&Act>, bool) -> Act,
 ) -> Vec<f32> {
     let plane = CROP_H * CROP_W;
@@ -413,8 +428,7 @@ pub(crate) fn forward<P>(
         c: 3,
         data,
     };
-    let x = conv(&x, n, stem, None, true);
-    let mut x = maxpool3s2(&x, n);
+    let mut x = stem_pool(&x, n, stem);
     for b in blocks {
         let y = conv(&x, n, &b.conv1, None, true);
         let s = b.down.as_ref().map(|d| conv(&x, n, d, None, false));

@@ -1,28 +1,32 @@
 //! A 16-bit integer CPU forward pass of the re-ID network for x86-64 with AVX2, used on CPUs
-//! without AVX-512 BF16: every convolution is an im2col GEMM whose operands are quantised to i16
-//! and multiplied with `vpmaddwd` (two multiply-adds per 32-bit lane, i32 sums). Activations are
+//! without AVX-512 BF16: convolutions are GEMMs whose operands are quantised to i16 and
+//! multiplied with `vpmaddwd` (two multiply-adds per 32-bit lane, i32 sums). The 3x3 stride-1
+//! convolutions (88% of the multiply-adds) run as Winograd F(2x2, 3x3) ([`crate::wino`]), the
+//! rest (the stem, the stride-2 and the 1x1 convolutions) as im2col GEMMs. Activations are
 //! quantised per image and layer, so a crop's embedding does not depend on the other crops of its
-//! batch; weights per output channel. The scales are chosen so that no i32 sum can overflow,
-//! whatever the input ([`SUM_LIMIT`]). Embeddings stay within cosine 0.99999 of the fp32 network
-//! (checked by the tests). [`I16Net::new`] returns `None` on CPUs without AVX2 and FMA.
+//! batch; weights per output channel (and Winograd position). The scales are chosen so that no
+//! i32 sum can overflow, whatever the input ([`SUM_LIMIT`]). Embeddings stay within cosine
+//! 0.99999 of the fp32 network (checked by the tests). [`I16Net::new`] returns `None` on CPUs
+//! without AVX2 and FMA.
 
 use rayon::prelude::*;
 
-use crate::fast::{forward, out_size, taps, Act};
+use crate::fast::{forward, maxpool3s2, out_size, Act};
 use crate::fast32::store_row;
 use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights};
+use crate::wino::Wino;
 
 /// Output pixels per micro-kernel call.
-const MR: usize = 6;
+pub(crate) const MR: usize = 6;
 /// Output channels per micro-kernel call (two 8-lane registers of i32).
-const NR: usize = 16;
+pub(crate) const NR: usize = 16;
 /// The largest quantised activation magnitude: each image's largest activation maps to it.
-const A_MAX: f32 = 4095.0;
+pub(crate) const A_MAX: f32 = 4095.0;
 /// The largest quantised weight magnitude.
-const W_MAX: f32 = 16383.0;
+pub(crate) const W_MAX: f32 = 16383.0;
 /// The bound on every partial sum of one output: each channel's weight scale keeps `A_MAX` times
 /// the sum of its quantised weights' magnitudes below it, so the i32 sums cannot overflow.
-const SUM_LIMIT: f64 = 2_147_000_000.0;
+pub(crate) const SUM_LIMIT: f64 = 2_147_000_000.0;
 
 /// Rounds `v` to the nearest i16, ties to even as the vector conversion does (the caller keeps
 /// `v` within range), as u16 bits.
@@ -71,6 +75,24 @@ unsafe fn quantise(v: &[f32], inv: f32, q: &mut [u16]) {
     }
 }
 
+/// The finest dequantisation scale for one output channel's `n` weights `w`, against inputs of
+/// magnitude at most `a_max`: no quantised weight exceeds `W_MAX`, and the worst-case sum (every
+/// input at +-`a_max`, every weight rounded up) stays within `SUM_LIMIT`. 1 for a zero channel.
+pub(crate) fn weight_scale(w: impl Iterator<Item = f64>, n: usize, a_max: f32) -> f32 {
+    let room = SUM_LIMIT / a_max as f64 - 0.5 * n as f64;
+    let (mut max, mut sum) = (0.0f64, 0.0f64);
+    for v in w {
+        max = max.max(v.abs());
+        sum += v.abs();
+    }
+    let sc = (max / W_MAX as f64).max(sum / room);
+    if sc > 0.0 {
+        sc as f32
+    } else {
+        1.0
+    }
+}
+
 /// A convolution packed for the kernel: weights as i16 pairs `[cout / NR][kpairs][NR]`, with one
 /// dequantisation scale per output channel.
 struct Packed {
@@ -79,45 +101,32 @@ struct Packed {
     w: Vec<u32>,
     scale: Vec<f32>,
     bias: Vec<f32>,
+    /// The same convolution packed for Winograd F(2x2, 3x3), where it has that form.
+    wino: Option<Wino>,
 }
 
 impl Packed {
     fn new(c: &ConvWeights) -> Packed {
         let s = c.spec;
         assert_eq!(s.cout % NR, 0, "output channels must be a multiple of {NR}");
-        let k = s.k * s.k * s.cin;
-        let kpairs = k.div_ceil(2);
+        // An odd channel count is padded with a zero channel, as the activations are.
+        let cp = s.cin.next_multiple_of(2);
+        let k = s.k * s.k * cp;
+        let kpairs = k / 2;
         // Flattened K order: (ky, kx, c), as im2col writes rows.
         let wk = |o: usize, kk: usize| -> f32 {
-            let (tap, ci) = (kk / s.cin, kk % s.cin);
+            let (tap, ci) = (kk / cp, kk % cp);
             let (ky, kx) = (tap / s.k, tap % s.k);
-            c.weight[((o * s.cin + ci) * s.k + ky) * s.k + kx]
-        };
-        // Per channel, the finest scale that keeps every weight within W_MAX and the worst-case
-        // sum (every activation at +-A_MAX, each weight rounded up) within SUM_LIMIT.
-        let room = SUM_LIMIT / A_MAX as f64 - 0.5 * k as f64;
-        let scale: Vec<f32> = (0..s.cout)
-            .map(|o| {
-                let (mut max, mut sum) = (0.0f64, 0.0f64);
-                for kk in 0..k {
-                    let v = (wk(o, kk) as f64).abs();
-                    max = max.max(v);
-                    sum += v;
-                }
-                let sc = (max / W_MAX as f64).max(sum / room);
-                if sc > 0.0 {
-                    sc as f32
-                } else {
-                    1.0
-                }
-            })
-            .collect();
-        let q = |o: usize, kk: usize| -> u32 {
-            if kk >= k {
-                return 0;
+            if ci < s.cin {
+                c.weight[((o * s.cin + ci) * s.k + ky) * s.k + kx]
+            } else {
+                0.0
             }
-            q16(wk(o, kk) / scale[o]) as u32
         };
+        let scale: Vec<f32> = (0..s.cout)
+            .map(|o| weight_scale((0..k).map(|kk| wk(o, kk) as f64), k, A_MAX))
+            .collect();
+        let q = |o: usize, kk: usize| -> u32 { q16(wk(o, kk) / scale[o]) as u32 };
         let tiles = s.cout / NR;
         let mut w = vec![0u32; tiles * kpairs * NR];
         for t in 0..tiles {
@@ -134,6 +143,7 @@ impl Packed {
             w,
             scale,
             bias: c.bias.clone(),
+            wino: Wino::new(c),
         }
     }
 }
@@ -144,7 +154,7 @@ impl Packed {
 /// rows `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows.
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn kernel(
+pub(crate) unsafe fn kernel(
     kpairs: usize,
     a: *const u32,
     lda: usize,
@@ -187,16 +197,14 @@ unsafe fn kernel(
     }
 }
 
-/// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (channel-last f32, `n`
-/// images) by `pc`; output channel-last f32.
-fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
-    let s = pc.spec;
-    let (ho, wo) = out_size(x, s);
-    let m = n * ho * wo;
-    let (cout, kpairs, c) = (s.cout, pc.kpairs, x.c);
+/// `x` (`n` images) quantised to i16: each image's scale (its largest magnitude maps to
+/// `A_MAX`), and the values in u32 words of channel pairs (x86-64 is little-endian, so a pair's
+/// first value is the word's low half, as the weights are packed). An odd channel count is padded
+/// with a zero channel, as the weights are.
+fn quantised(x: &Act, n: usize) -> (Vec<f32>, Vec<u32>) {
+    let c = x.c;
     let plane = x.h * x.w * c;
-    // SAFETY (both unsafe calls below): I16Net is only built when the CPU has avx2.
-    // Each image's scale: its largest magnitude maps to A_MAX.
+    // SAFETY (all unsafe calls here): I16Net is only built when the CPU has avx2.
     let iscale: Vec<f32> = x
         .data
         .par_chunks(plane)
@@ -209,90 +217,174 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
             }
         })
         .collect();
-    // The quantised input, one i16 per value, written once into u32 words: read as channel pairs
-    // when the channels are even, else as single u16 values (x86-64 is little-endian, so the
-    // pair's first value is the word's low half, as the weights are packed).
-    let len = x.data.len();
-    let mut xp = vec![0u32; len.div_ceil(2)];
-    {
+    let h = c.div_ceil(2);
+    let mut xp = vec![0u32; n * x.h * x.w * h];
+    if c.is_multiple_of(2) {
         // SAFETY: the u16 view lies within the words' bytes (u16 aligns within u32), and `xp`
         // is not touched otherwise while the view lives.
-        let q = unsafe { std::slice::from_raw_parts_mut(xp.as_mut_ptr().cast::<u16>(), len) };
+        let q =
+            unsafe { std::slice::from_raw_parts_mut(xp.as_mut_ptr().cast::<u16>(), 2 * xp.len()) };
         q.par_chunks_mut(plane)
             .zip(x.data.par_chunks(plane))
             .zip(&iscale)
             .for_each(|((q, v), &sc)| unsafe { quantise(v, 1.0 / sc, q) });
+    } else {
+        xp.par_chunks_mut(x.h * x.w * h)
+            .zip(x.data.par_chunks(plane))
+            .zip(&iscale)
+            .for_each(|((q, v), &sc)| {
+                let inv = 1.0 / sc;
+                for (qp, vp) in q.chunks_exact_mut(h).zip(v.chunks_exact(c)) {
+                    for (j, &val) in vp.iter().enumerate() {
+                        qp[j / 2] |= (q16(val * inv) as u32) << (16 * (j % 2));
+                    }
+                }
+            });
     }
-    // SAFETY: as above, a shared view beside the shared reads of `xp` below.
-    let xq: &[u16] = unsafe { std::slice::from_raw_parts(xp.as_ptr().cast::<u16>(), len) };
-    let even = c.is_multiple_of(2);
+    (iscale, xp)
+}
+
+/// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (channel-last f32, `n`
+/// images) by `pc`; output channel-last f32.
+fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
+    let s = pc.spec;
+    let (ho, wo) = out_size(x, s);
+    let (m, cout) = (n * ho * wo, s.cout);
+    let (iscale, xp) = quantised(x, n);
+    if let Some(wp) = pc.wino.as_ref().filter(|wp| wp.fits(x)) {
+        // SAFETY: a shared u16 view of the words' bytes (the channels are even here).
+        let xq = unsafe { std::slice::from_raw_parts(xp.as_ptr().cast::<u16>(), 2 * xp.len()) };
+        return crate::wino::conv(x, n, wp, xq, &iscale, res, relu);
+    }
     let mut out = vec![0.0f32; m * cout];
-    // Rows per parallel chunk: about 256 KB of A, a multiple of MR.
-    let chunk_rows = ((256 * 1024) / (kpairs * MR * 4)).clamp(1, 64) * MR;
+    let chunk_rows = chunk_rows(pc.kpairs);
     out.par_chunks_mut(chunk_rows * cout)
         .enumerate()
         .for_each(|(ci, out_chunk)| {
             let m0 = ci * chunk_rows;
             let rows = (m - m0).min(chunk_rows);
-            // im2col, row-major [row][kpair] of i16 pairs; out-of-image taps stay zero.
-            let mut a = vec![0u32; rows * kpairs];
-            let mut tmp = if even {
-                Vec::new()
-            } else {
-                vec![0u16; 2 * kpairs]
-            };
-            for r in 0..rows {
-                let arow = &mut a[r * kpairs..(r + 1) * kpairs];
-                if even {
-                    let h = c / 2;
-                    taps(x, s, (ho, wo), m0 + r, |tap, px| {
-                        arow[tap * h..(tap + 1) * h].copy_from_slice(&xp[px * h..(px + 1) * h]);
-                    });
-                } else {
-                    tmp.iter_mut().for_each(|v| *v = 0);
-                    taps(x, s, (ho, wo), m0 + r, |tap, px| {
-                        tmp[tap * c..(tap + 1) * c].copy_from_slice(&xq[px * c..(px + 1) * c]);
-                    });
-                    for (p, v) in arow.iter_mut().enumerate() {
-                        *v = tmp[2 * p] as u32 | (tmp[2 * p + 1] as u32) << 16;
-                    }
-                }
-            }
-            // Each row's activation scale: its image's.
-            let rs: Vec<f32> = (0..rows).map(|r| iscale[(m0 + r) / (ho * wo)]).collect();
-            for t in 0..cout / NR {
-                let wt = &pc.w[t * kpairs * NR..(t + 1) * kpairs * NR];
-                for r0 in (0..rows).step_by(MR) {
-                    // SAFETY: I16Net is only built when the CPU has avx2 and fma. The kernel
-                    // reads rows r0..r0+MR (clamped to `rows`) of `a`, one weight tile, the row
-                    // scales of the rows it stores and NR channel scales and biases, and writes
-                    // min(MR, rows - r0) rows of the chunk's output.
-                    unsafe {
-                        kernel(
-                            kpairs,
-                            a.as_ptr().add(r0 * kpairs),
-                            kpairs,
-                            wt.as_ptr(),
-                            rs.as_ptr().add(r0),
-                            pc.scale.as_ptr().add(t * NR),
-                            pc.bias.as_ptr().add(t * NR),
-                            out_chunk.as_mut_ptr().add(r0 * cout + t * NR),
-                            cout,
-                            (rows - r0).min(MR),
-                            res.map_or(std::ptr::null(), |x| {
-                                x.data.as_ptr().add((m0 + r0) * cout + t * NR)
-                            }),
-                            relu,
-                        );
-                    }
-                }
-            }
+            direct_rows(x, pc, &xp, &iscale, m0, rows, out_chunk, res, relu);
         });
     Act {
         h: ho,
         w: wo,
         c: cout,
         data: out,
+    }
+}
+
+/// The stem (convolution, bias, ReLU) and the 3x3 stride-2 max pool after it, one image at a
+/// time, so that the full-resolution stem output (2 MB per crop) never leaves the cache; the same
+/// values as [`conv`] then [`maxpool3s2`](crate::fast).
+fn stem_pool(x: &Act, n: usize, pc: &Packed) -> Act {
+    let s = pc.spec;
+    let (ho, wo) = out_size(x, s);
+    let (ph, pw) = ((ho - 1) / 2 + 1, (wo - 1) / 2 + 1);
+    let cout = s.cout;
+    let (iscale, xp) = quantised(x, n);
+    let chunk_rows = chunk_rows(pc.kpairs);
+    let mut out = vec![0.0f32; n * ph * pw * cout];
+    out.par_chunks_mut(ph * pw * cout)
+        .enumerate()
+        .for_each(|(img, pooled)| {
+            let mut full = vec![0.0f32; ho * wo * cout];
+            for (ci, part) in full.chunks_mut(chunk_rows * cout).enumerate() {
+                let m0 = img * ho * wo + ci * chunk_rows;
+                direct_rows(x, pc, &xp, &iscale, m0, part.len() / cout, part, None, true);
+            }
+            let plane = Act {
+                h: ho,
+                w: wo,
+                c: cout,
+                data: full,
+            };
+            pooled.copy_from_slice(&maxpool3s2(&plane, 1).data);
+        });
+    Act {
+        h: ph,
+        w: pw,
+        c: cout,
+        data: out,
+    }
+}
+
+/// Rows of the direct path per parallel chunk: about 256 KB of im2col rows, a multiple of MR.
+fn chunk_rows(kpairs: usize) -> usize {
+    ((256 * 1024) / (kpairs * MR * 4)).clamp(1, 64) * MR
+}
+
+/// The direct path's output rows `m0..m0 + rows` (image-major output pixels) of the convolution
+/// of `x` by `pc`, given `x` quantised (`xp`, u32 words of channel pairs, see [`conv`]) and each
+/// image's scale, written to `out` (`rows x cout`) with bias, `res` (the whole residual, if
+/// given) and ReLU if `relu`.
+#[allow(clippy::too_many_arguments)]
+fn direct_rows(
+    x: &Act,
+    pc: &Packed,
+    xp: &[u32],
+    iscale: &[f32],
+    m0: usize,
+    rows: usize,
+    out: &mut [f32],
+    res: Option<&Act>,
+    relu: bool,
+) {
+    let s = pc.spec;
+    let (ho, wo) = out_size(x, s);
+    let (cout, kpairs, h) = (s.cout, pc.kpairs, x.c.div_ceil(2));
+    let (k, pad) = (s.k, s.pad() as isize);
+    // im2col, row-major [row][kpair] of i16 pairs; out-of-image taps stay zero. For each kernel
+    // row, the taps inside the image are consecutive input pixels, so one copy.
+    let mut a = vec![0u32; rows * kpairs];
+    for r in 0..rows {
+        let arow = &mut a[r * kpairs..(r + 1) * kpairs];
+        let mi = m0 + r;
+        let (img, rem) = (mi / (ho * wo), mi % (ho * wo));
+        let (oy, ox) = (rem / wo, rem % wo);
+        let ix0 = (ox * s.stride) as isize - pad;
+        let kx0 = (-ix0).max(0) as usize;
+        let kx1 = (x.w as isize - ix0).clamp(0, k as isize) as usize;
+        if kx0 >= kx1 {
+            continue;
+        }
+        for ky in 0..k {
+            let iy = (oy * s.stride + ky) as isize - pad;
+            if iy < 0 || iy >= x.h as isize {
+                continue;
+            }
+            let px = (img * x.h + iy as usize) * x.w + (ix0 + kx0 as isize) as usize;
+            let len = (kx1 - kx0) * h;
+            arow[(ky * k + kx0) * h..][..len].copy_from_slice(&xp[px * h..][..len]);
+        }
+    }
+    // Each row's activation scale: its image's.
+    let rs: Vec<f32> = (0..rows).map(|r| iscale[(m0 + r) / (ho * wo)]).collect();
+    for t in 0..cout / NR {
+        let wt = &pc.w[t * kpairs * NR..(t + 1) * kpairs * NR];
+        for r0 in (0..rows).step_by(MR) {
+            // SAFETY: I16Net is only built when the CPU has avx2 and fma. The kernel reads rows
+            // r0..r0+MR (clamped to `rows`) of `a`, one weight tile, the row scales of the rows
+            // it stores and NR channel scales and biases, and writes min(MR, rows - r0) rows of
+            // `out`.
+            unsafe {
+                kernel(
+                    kpairs,
+                    a.as_ptr().add(r0 * kpairs),
+                    kpairs,
+                    wt.as_ptr(),
+                    rs.as_ptr().add(r0),
+                    pc.scale.as_ptr().add(t * NR),
+                    pc.bias.as_ptr().add(t * NR),
+                    out.as_mut_ptr().add(r0 * cout + t * NR),
+                    cout,
+                    (rows - r0).min(MR),
+                    res.map_or(std::ptr::null(), |x| {
+                        x.data.as_ptr().add((m0 + r0) * cout + t * NR)
+                    }),
+                    relu,
+                );
+            }
+        }
     }
 }
 
@@ -316,7 +408,7 @@ impl I16Net {
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
-        forward(&self.stem, &self.blocks, crops, n, conv)
+        forward(&self.stem, &self.blocks, crops, n, stem_pool, conv)
     }
 }
 
@@ -411,5 +503,213 @@ mod tests {
         assert!(q.iter().any(|&q| (q as i16).unsigned_abs() == A_MAX as u16));
         assert_eq!(unsafe { max_abs(&[]) }, 0.0);
         assert_eq!(unsafe { max_abs(&[f32::NAN, -2.0]) }, 2.0);
+    }
+
+    /// A random convolution of shape `spec`, weights in [-0.1, 0.1), biases in [-0.5, 0.5).
+    fn random_conv(spec: ConvSpec, seed: &mut u64) -> ConvWeights {
+        let kk = spec.cin * spec.k * spec.k;
+        ConvWeights {
+            spec,
+            weight: (0..spec.cout * kk).map(|_| 0.1 * lcg(seed)).collect(),
+            bias: (0..spec.cout).map(|_| 0.5 * lcg(seed)).collect(),
+        }
+    }
+
+    /// The convolution in f64, straight from its definition, with the residual and ReLU.
+    fn reference(x: &Act, n: usize, c: &ConvWeights, res: Option<&Act>, relu: bool) -> Vec<f64> {
+        let s = c.spec;
+        let (ho, wo) = out_size(x, s);
+        let pad = s.pad() as isize;
+        let mut out = vec![0.0f64; n * ho * wo * s.cout];
+        for img in 0..n {
+            for oy in 0..ho {
+                for ox in 0..wo {
+                    for o in 0..s.cout {
+                        let mut v = c.bias[o] as f64;
+                        for ky in 0..s.k {
+                            for kx in 0..s.k {
+                                let iy = (oy * s.stride + ky) as isize - pad;
+                                let ix = (ox * s.stride + kx) as isize - pad;
+                                if iy < 0 || ix < 0 || iy >= x.h as isize || ix >= x.w as isize {
+                                    continue;
+                                }
+                                let px = (img * x.h + iy as usize) * x.w + ix as usize;
+                                for ci in 0..s.cin {
+                                    v += x.data[px * s.cin + ci] as f64
+                                        * c.weight[((o * s.cin + ci) * s.k + ky) * s.k + kx] as f64;
+                                }
+                            }
+                        }
+                        let at = ((img * ho + oy) * wo + ox) * s.cout + o;
+                        if let Some(r) = res {
+                            v += r.data[at] as f64;
+                        }
+                        out[at] = if relu { v.max(0.0) } else { v };
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn winograd_and_direct_convolutions_match_an_f64_reference() {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            return;
+        }
+        let mut seed = 11;
+        // Three images of different magnitudes (each gets its own scale); heights and widths
+        // whose tile counts do not fill the 6-row kernel; odd channels (the padded stem), a
+        // stride-2 and a 1x1 convolution take the direct path.
+        for (h, w, cin, cout, k, stride, wino) in [
+            (6, 4, 16, 16, 3, 1, true),
+            (10, 6, 32, 48, 3, 1, true),
+            (2, 2, 64, 16, 3, 1, true),
+            (7, 5, 16, 16, 3, 1, false),
+            (8, 6, 3, 16, 3, 1, false),
+            (8, 6, 32, 32, 3, 2, false),
+            (8, 6, 32, 16, 1, 2, false),
+        ] {
+            let n = 3;
+            let spec = ConvSpec {
+                cin,
+                cout,
+                k,
+                stride,
+            };
+            let c = random_conv(spec, &mut seed);
+            let x = Act {
+                h,
+                w,
+                c: cin,
+                data: (0..n * h * w * cin)
+                    .map(|i| {
+                        let img = i / (h * w * cin);
+                        [1.0, 30.0, 0.02][img] * lcg(&mut seed)
+                    })
+                    .collect(),
+            };
+            let (ho, wo) = out_size(&x, spec);
+            let res = Act {
+                h: ho,
+                w: wo,
+                c: cout,
+                data: (0..n * ho * wo * cout).map(|_| lcg(&mut seed)).collect(),
+            };
+            let p = Packed::new(&c);
+            assert_eq!(
+                p.wino.as_ref().is_some_and(|wp| wp.fits(&x)),
+                wino,
+                "{spec:?}"
+            );
+            let mut direct = Packed::new(&c);
+            direct.wino = None;
+            for (res, relu) in [(None, false), (Some(&res), true)] {
+                let want = reference(&x, n, &c, res, relu);
+                for net in [&p, &direct] {
+                    let got = conv(&x, n, net, res, relu);
+                    assert_eq!((got.h, got.w, got.c), (ho, wo, cout));
+                    // Errors per image, against that image's largest output.
+                    let per = ho * wo * cout;
+                    for img in 0..n {
+                        let want = &want[img * per..(img + 1) * per];
+                        let got = &got.data[img * per..(img + 1) * per];
+                        let top = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                        let err = want
+                            .iter()
+                            .zip(got)
+                            .fold(0.0f64, |m, (a, &b)| m.max((a - b as f64).abs()));
+                        assert!(
+                            err <= 2e-3 * top,
+                            "{spec:?} image {img} wino {}: error {err} of {top}",
+                            net.wino.is_some()
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_fused_stem_and_pool_give_the_unfused_values_bit_for_bit() {
+        if !(std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma"))
+        {
+            return;
+        }
+        let mut seed = 13;
+        // Odd sizes: the pool's last row and column and the chunks of rows do not divide evenly.
+        for (h, w) in [(128, 64), (13, 7)] {
+            let spec = ConvSpec {
+                cin: 3,
+                cout: 32,
+                k: 3,
+                stride: 1,
+            };
+            let p = Packed::new(&random_conv(spec, &mut seed));
+            let n = 3;
+            let x = Act {
+                h,
+                w,
+                c: 3,
+                data: (0..n * h * w * 3).map(|_| 2.0 * lcg(&mut seed)).collect(),
+            };
+            let fused = stem_pool(&x, n, &p);
+            let apart = maxpool3s2(&conv(&x, n, &p, None, true), n);
+            assert_eq!((fused.h, fused.w, fused.c), (apart.h, apart.w, apart.c));
+            assert!(fused
+                .data
+                .iter()
+                .zip(&apart.data)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+        }
+    }
+
+    #[test]
+    fn no_winograd_position_can_overflow_its_i32_sums() {
+        let mut seed = 5;
+        for cin in [512, 16, 256] {
+            let spec = ConvSpec {
+                cin,
+                cout: 32,
+                k: 3,
+                stride: 1,
+            };
+            let mut c = random_conv(spec, &mut seed);
+            // One channel of equal weights (the worst sum for its size), one all zero.
+            let kk = cin * 9;
+            c.weight[..kk].iter_mut().for_each(|v| *v = 0.05);
+            c.weight[kk..2 * kk].iter_mut().for_each(|v| *v = 0.0);
+            let p = Packed::new(&c);
+            let wp = p
+                .wino
+                .as_ref()
+                .expect("a 3x3 stride-1 conv packs for Winograd");
+            let cpairs = cin / 2;
+            let tiles = 32 / NR;
+            for xi in 0..16 {
+                for o in 0..32 {
+                    let (mut sum, mut max) = (0i64, 0i64);
+                    for q in 0..cpairs {
+                        let v = wp.w[((xi * tiles + o / NR) * cpairs + q) * NR + o % NR];
+                        for h in [v as u16 as i16, (v >> 16) as u16 as i16] {
+                            sum += (h as i64).abs();
+                            max = max.max((h as i64).abs());
+                        }
+                    }
+                    assert!(
+                        max <= W_MAX as i64,
+                        "cin {cin} position {xi} channel {o}: {max}"
+                    );
+                    assert!(
+                        4 * A_MAX as i64 * sum <= i32::MAX as i64,
+                        "cin {cin} position {xi} channel {o}: worst sum {}",
+                        4 * A_MAX as i64 * sum
+                    );
+                }
+            }
+        }
     }
 }

@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{chunk_gemm, forward, out_size, taps, Act};
+use crate::fast::{chunk_gemm, forward_pooled, out_size, taps, Act};
 use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights};
 
 /// Output pixels per micro-kernel call.
@@ -187,6 +187,6 @@ impl Fp32Net {
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
-        forward(&self.stem, &self.blocks, crops, n, conv)
+        forward_pooled(&self.stem, &self.blocks, crops, n, conv)
     }
 }

@@ -1,0 +1,333 @@
+//! Winograd F(2x2, 3x3) for the i16 network's 3x3 stride-1 convolutions: each 2 x 2 block of
+//! outputs comes from a 4 x 4 input patch in 16 products per channel pair instead of 36, so these
+//! layers (88% of the network's multiply-adds) need 2.25x fewer. The input transform (B^T d B)
+//! adds and subtracts only, so it runs exactly on the quantised i16 activations (at most 4 x
+//! [`A_MAX`]); the weight transform (G g G^T) is done in f64 and then quantised per position and
+//! output channel with the same overflow-free bound as the direct path. The 16 products are i16
+//! GEMMs on the direct path's kernel; the output transform (A^T m A), bias, residual and ReLU run
+//! in f32. Each tile belongs to one image and keeps its image's scale, so a crop's embedding still
+//! does not depend on its batch.
+
+use rayon::prelude::*;
+
+use crate::fast::Act;
+use crate::fast16::{kernel, weight_scale, A_MAX, MR, NR};
+use crate::weights::ConvWeights;
+
+/// The largest magnitude of a transformed activation: each is a +-1 sum of at most 4 inputs.
+const V_MAX: f32 = 4.0 * A_MAX;
+/// Bytes of transformed input per parallel chunk (about: a chunk holds whole rows of tiles).
+const CHUNK_BYTES: usize = 256 * 1024;
+
+/// A 3x3 stride-1 convolution packed for Winograd F(2x2, 3x3).
+pub(crate) struct Wino {
+    cin: usize,
+    cout: usize,
+    /// i16 channel pairs of the transformed weights, `[16][cout / NR][cin / 2][NR]`.
+    pub(crate) w: Vec<u32>,
+    /// Dequantisation scale per position and output channel, `[16][cout]`.
+    scale: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+/// The weight transform's G (4 x 3).
+const G: [[f64; 3]; 4] = [
+    [1.0, 0.0, 0.0],
+    [0.5, 0.5, 0.5],
+    [0.5, -0.5, 0.5],
+    [0.0, 0.0, 1.0],
+];
+
+/// The transformed 3x3 kernel `U = G g G^T`, row-major 4 x 4.
+fn transform_kernel(g: &[f64; 9]) -> [f64; 16] {
+    let mut t = [[0.0f64; 3]; 4];
+    for (i, ti) in t.iter_mut().enumerate() {
+        for (j, tij) in ti.iter_mut().enumerate() {
+            *tij = (0..3).map(|k| G[i][k] * g[k * 3 + j]).sum();
+        }
+    }
+    let mut u = [0.0f64; 16];
+    for i in 0..4 {
+        for j in 0..4 {
+            u[i * 4 + j] = (0..3).map(|k| t[i][k] * G[j][k]).sum();
+        }
+    }
+    u
+}
+
+impl Wino {
+    /// Packs `c` for Winograd, or `None` when it is not a 3x3 stride-1 convolution whose input
+    /// channels are a multiple of 16 and output channels a multiple of [`NR`].
+    pub(crate) fn new(c: &ConvWeights) -> Option<Wino> {
+        let s = c.spec;
+        if s.k != 3 || s.stride != 1 || !s.cin.is_multiple_of(16) || !s.cout.is_multiple_of(NR) {
+            return None;
+        }
+        let (cin, cout) = (s.cin, s.cout);
+        // u[(xi * cout + o) * cin + ci]
+        let mut u = vec![0.0f64; 16 * cout * cin];
+        for o in 0..cout {
+            for ci in 0..cin {
+                let mut g = [0.0f64; 9];
+                for (t, v) in g.iter_mut().enumerate() {
+                    *v = c.weight[(o * cin + ci) * 9 + t] as f64;
+                }
+                for (xi, v) in transform_kernel(&g).into_iter().enumerate() {
+                    u[(xi * cout + o) * cin + ci] = v;
+                }
+            }
+        }
+        // Per position and channel, as the direct path, against transformed inputs of at most
+        // V_MAX.
+        let scale: Vec<f32> = u
+            .chunks_exact(cin)
+            .map(|row| weight_scale(row.iter().copied(), cin, V_MAX))
+            .collect();
+        let cpairs = cin / 2;
+        let tiles = cout / NR;
+        let q = |xi: usize, o: usize, ci: usize| -> u32 {
+            let sc = scale[xi * cout + o] as f64;
+            ((u[(xi * cout + o) * cin + ci] / sc).round_ties_even() as i16 as u16) as u32
+        };
+        let mut w = vec![0u32; 16 * tiles * cpairs * NR];
+        for xi in 0..16 {
+            for t in 0..tiles {
+                for p in 0..cpairs {
+                    for j in 0..NR {
+                        let o = t * NR + j;
+                        w[((xi * tiles + t) * cpairs + p) * NR + j] =
+                            q(xi, o, 2 * p) | q(xi, o, 2 * p + 1) << 16;
+                    }
+                }
+            }
+        }
+        Some(Wino {
+            cin,
+            cout,
+            w,
+            scale,
+            bias: c.bias.clone(),
+        })
+    }
+
+    /// Whether this packing can run on `x` (its channels, and an even height and width).
+    pub(crate) fn fits(&self, x: &Act) -> bool {
+        x.c == self.cin && x.h.is_multiple_of(2) && x.w.is_multiple_of(2)
+    }
+}
+
+/// The input transform of one tile for 16 channels: `d` are the 4 x 4 patch's rows of 16 i16
+/// values (row-major, a null pointer for a pixel in the padding), `v` the 16 outputs' row
+/// pointers (position `xi` at `v + xi * stride`).
+#[target_feature(enable = "avx2")]
+unsafe fn input_tile(d: &[*const u16; 16], v: *mut u32, stride: usize) {
+    use std::arch::x86_64::*;
+    let ld = |p: *const u16| {
+        if p.is_null() {
+            _mm256_setzero_si256()
+        } else {
+            _mm256_loadu_si256(p as *const __m256i)
+        }
+    };
+    let mut x = [_mm256_setzero_si256(); 16];
+    for (xi, p) in x.iter_mut().zip(d) {
+        *xi = ld(*p);
+    }
+    // W = B^T d, row combinations: r0 = d0 - d2, r1 = d1 + d2, r2 = d2 - d1, r3 = d1 - d3.
+    let mut w = [_mm256_setzero_si256(); 16];
+    for j in 0..4 {
+        let (d0, d1, d2, d3) = (x[j], x[4 + j], x[8 + j], x[12 + j]);
+        w[j] = _mm256_sub_epi16(d0, d2);
+        w[4 + j] = _mm256_add_epi16(d1, d2);
+        w[8 + j] = _mm256_sub_epi16(d2, d1);
+        w[12 + j] = _mm256_sub_epi16(d1, d3);
+    }
+    // V = W B, the same combinations of columns.
+    for i in 0..4 {
+        let (w0, w1, w2, w3) = (w[4 * i], w[4 * i + 1], w[4 * i + 2], w[4 * i + 3]);
+        let out = [
+            _mm256_sub_epi16(w0, w2),
+            _mm256_add_epi16(w1, w2),
+            _mm256_sub_epi16(w2, w1),
+            _mm256_sub_epi16(w1, w3),
+        ];
+        for (j, o) in out.into_iter().enumerate() {
+            _mm256_storeu_si256(v.add((4 * i + j) * stride) as *mut __m256i, o);
+        }
+    }
+}
+
+/// The output transform of one tile for 8 channels: `m` the 16 products' pointers (position
+/// `xi` at `m + xi * stride`), plus `bias`, plus the residual (if `res[k]` is not null), ReLU if
+/// `relu`, stored to the 2 x 2 outputs `out[k]` (row-major).
+#[target_feature(enable = "avx2")]
+unsafe fn output_tile(
+    m: *const f32,
+    stride: usize,
+    bias: *const f32,
+    out: [*mut f32; 4],
+    res: [*const f32; 4],
+    relu: bool,
+) {
+    use std::arch::x86_64::*;
+    let mut x = [_mm256_setzero_ps(); 16];
+    for (xi, v) in x.iter_mut().enumerate() {
+        *v = _mm256_loadu_ps(m.add(xi * stride));
+    }
+    // Z = A^T m: z0 = m0 + m1 + m2, z1 = m1 - m2 - m3 (rows).
+    let mut z = [_mm256_setzero_ps(); 8];
+    for j in 0..4 {
+        let (m0, m1, m2, m3) = (x[j], x[4 + j], x[8 + j], x[12 + j]);
+        z[j] = _mm256_add_ps(_mm256_add_ps(m0, m1), m2);
+        z[4 + j] = _mm256_sub_ps(_mm256_sub_ps(m1, m2), m3);
+    }
+    let b = _mm256_loadu_ps(bias);
+    let zero = _mm256_setzero_ps();
+    for i in 0..2 {
+        let (z0, z1, z2, z3) = (z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]);
+        let y = [
+            _mm256_add_ps(_mm256_add_ps(z0, z1), z2),
+            _mm256_sub_ps(_mm256_sub_ps(z1, z2), z3),
+        ];
+        for (j, mut v) in y.into_iter().enumerate() {
+            let k = 2 * i + j;
+            v = _mm256_add_ps(v, b);
+            if !res[k].is_null() {
+                v = _mm256_add_ps(v, _mm256_loadu_ps(res[k]));
+            }
+            if relu {
+                v = _mm256_max_ps(v, zero);
+            }
+            _mm256_storeu_ps(out[k], v);
+        }
+    }
+}
+
+/// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (`n` images, for which
+/// [`Wino::fits`] holds) by `wp`, given its quantised values `xq` (i16 bits, channel-last, in
+/// `x`'s layout) and each image's scale `iscale`; output channel-last f32.
+pub(crate) fn conv(
+    x: &Act,
+    n: usize,
+    wp: &Wino,
+    xq: &[u16],
+    iscale: &[f32],
+    res: Option<&Act>,
+    relu: bool,
+) -> Act {
+    let (h, w, cin, cout) = (x.h, x.w, wp.cin, wp.cout);
+    let (th, tw) = (h / 2, w / 2);
+    let cpairs = cin / 2;
+    let ntiles = cout / NR;
+    let zeros = [0.0f32; NR];
+    // Chunks of whole tile rows, about CHUNK_BYTES of transformed input each; tile row g (over
+    // all images) makes output rows 2g and 2g + 1.
+    let rows_per_chunk = (CHUNK_BYTES / (64 * cpairs * tw)).max(1);
+    let tile_rows = n * th;
+    let mut out = vec![0.0f32; n * h * w * cout];
+    out.par_chunks_mut(rows_per_chunk * 2 * w * cout)
+        .enumerate()
+        .for_each(|(ci, out_chunk)| {
+            let g0 = ci * rows_per_chunk;
+            let g1 = (g0 + rows_per_chunk).min(tile_rows);
+            let rows = (g1 - g0) * tw;
+            // The transformed inputs, [16][rows][cpairs] (every word is written below).
+            let mut v = vec![0u32; 16 * rows * cpairs];
+            let mut rs = vec![0.0f32; rows];
+            for (r, rsr) in rs.iter_mut().enumerate() {
+                let g = g0 + r / tw;
+                let (img, ty, tx) = (g / th, g % th, r % tw);
+                *rsr = iscale[img];
+                let mut d = [std::ptr::null::<u16>(); 16];
+                for (k, p) in d.iter_mut().enumerate() {
+                    let iy = (2 * ty + k / 4) as isize - 1;
+                    let ix = (2 * tx + k % 4) as isize - 1;
+                    if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
+                        let px = (img * h + iy as usize) * w + ix as usize;
+                        *p = xq[px * cin..].as_ptr();
+                    }
+                }
+                for cb in 0..cin / 16 {
+                    let mut dc = d;
+                    for p in dc.iter_mut().filter(|p| !p.is_null()) {
+                        // SAFETY: the pixel's cin values lie in `xq`, cb * 16 + 16 <= cin.
+                        *p = unsafe { p.add(cb * 16) };
+                    }
+                    // SAFETY: Wino is only used by I16Net, built only when the CPU has avx2;
+                    // the 16 reads of 16 values lie within `xq`, the 16 writes of 8 words within
+                    // `v` (position stride rows * cpairs).
+                    unsafe {
+                        input_tile(&dc, v.as_mut_ptr().add(r * cpairs + cb * 8), rows * cpairs)
+                    };
+                }
+            }
+            // The 16 products of MR tiles and NR channels, [16][MR][NR]: made and used at once,
+            // so they stay in the L1 cache.
+            let mut prod = [0.0f32; 16 * MR * NR];
+            let base = out_chunk.as_mut_ptr();
+            for t in 0..ntiles {
+                for r0 in (0..rows).step_by(MR) {
+                    let nr = (rows - r0).min(MR);
+                    for xi in 0..16 {
+                        // SAFETY: as for the direct path's kernel (fast16::conv): it reads rows
+                        // r0..r0+MR of position xi's `v` (clamped to `rows`), one weight tile,
+                        // the row scales of the rows it stores and NR channel scales and zero
+                        // biases, and writes `nr` rows of NR values to `prod`.
+                        unsafe {
+                            kernel(
+                                cpairs,
+                                v.as_ptr().add((xi * rows + r0) * cpairs),
+                                cpairs,
+                                wp.w.as_ptr().add((xi * ntiles + t) * cpairs * NR),
+                                rs.as_ptr().add(r0),
+                                wp.scale.as_ptr().add(xi * cout + t * NR),
+                                zeros.as_ptr(),
+                                prod.as_mut_ptr().add(xi * MR * NR),
+                                NR,
+                                nr,
+                                std::ptr::null(),
+                                false,
+                            );
+                        }
+                    }
+                    for r in r0..r0 + nr {
+                        let g = g0 + r / tw;
+                        let tx = r % tw;
+                        // The tile's output pixels, relative to the chunk and to the output.
+                        let local =
+                            [0, 1, w, w + 1].map(|o| ((2 * (g - g0)) * w + 2 * tx + o) * cout);
+                        let global = (2 * g0) * w * cout;
+                        for half in 0..NR / 8 {
+                            let c0 = t * NR + half * 8;
+                            // SAFETY: avx2 as above; 16 reads of 8 values within `prod`
+                            // (position stride MR * NR), 8 biases, and the tile's 4 output (and
+                            // residual) pixels' 8 channels, inside the chunk (it holds whole tile
+                            // rows) and inside `res` (laid out as the output).
+                            unsafe {
+                                let outp = local.map(|l| base.add(l + c0));
+                                let resp = local.map(|l| {
+                                    res.map_or(std::ptr::null(), |x| {
+                                        x.data.as_ptr().add(global + l + c0)
+                                    })
+                                });
+                                output_tile(
+                                    prod.as_ptr().add((r - r0) * NR + half * 8),
+                                    MR * NR,
+                                    wp.bias.as_ptr().add(c0),
+                                    outp,
+                                    resp,
+                                    relu,
+                                )
+                            };
+                        }
+                    }
+                }
+            }
+        });
+    Act {
+        h,
+        w,
+        c: cout,
+        data: out,
+    }
+}
