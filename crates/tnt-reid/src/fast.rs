@@ -322,33 +322,12 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
 
 /// 3x3 max pooling with stride 2 and padding 1 of `x` (`n` images).
 pub(crate) fn maxpool3s2(x: &Act, n: usize) -> Act {
-    let (ho, wo) = ((x.h - 1) / 2 + 1, (x.w - 1) / 2 + 1);
+    let (ho, wo) = pooled_size(x.h, x.w);
     let c = x.c;
-    let mut out = vec![f32::NEG_INFINITY; n * ho * wo * c];
+    let mut out = vec![0.0f32; n * ho * wo * c];
     out.par_chunks_mut(ho * wo * c)
-        .enumerate()
-        .for_each(|(img, o)| {
-            for oy in 0..ho {
-                for ox in 0..wo {
-                    let dst = &mut o[(oy * wo + ox) * c..][..c];
-                    for ky in 0..3 {
-                        let iy = (2 * oy + ky) as isize - 1;
-                        if iy < 0 || iy >= x.h as isize {
-                            continue;
-                        }
-                        for kx in 0..3 {
-                            let ix = (2 * ox + kx) as isize - 1;
-                            if ix < 0 || ix >= x.w as isize {
-                                continue;
-                            }
-                            let src =
-                                &x.data[((img * x.h + iy as usize) * x.w + ix as usize) * c..][..c];
-                            dst.iter_mut().zip(src).for_each(|(d, &s)| *d = d.max(s));
-                        }
-                    }
-                }
-            }
-        });
+        .zip(x.data.par_chunks(x.h * x.w * c))
+        .for_each(|(o, img)| maxpool_image(img, x.h, x.w, c, o));
     Act {
         h: ho,
         w: wo,
@@ -357,40 +336,83 @@ pub(crate) fn maxpool3s2(x: &Act, n: usize) -> Act {
     }
 }
 
-/// The re-ID network on AVX-512 BF16 (see the module docs).
-pub struct FastNet {
-    stem: Packed,
-    blocks: Vec<Block<Packed>>,
+/// The output height and width of [`maxpool3s2`] on an `h x w` input.
+pub(crate) fn pooled_size(h: usize, w: usize) -> (usize, usize) {
+    ((h - 1) / 2 + 1, (w - 1) / 2 + 1)
 }
+
+/// [`maxpool3s2`] of one channel-last `h x w x c` image `x`, written to `out`.
+pub(crate) fn maxpool_image(x: &[f32], h: usize, w: usize, c: usize, out: &mut [f32]) {
+    let (ho, wo) = pooled_size(h, w);
+    out.fill(f32::NEG_INFINITY);
+    for oy in 0..ho {
+        for ox in 0..wo {
+            let dst = &mut out[(oy * wo + ox) * c..][..c];
+            for ky in 0..3 {
+                let iy = (2 * oy + ky) as isize - 1;
+                if iy < 0 || iy >= h as isize {
+                    continue;
+                }
+                for kx in 0..3 {
+                    let ix = (2 * ox + kx) as isize - 1;
+                    if ix < 0 || ix >= w as isize {
+                        continue;
+                    }
+                    let src = &x[(iy as usize * w + ix as usize) * c..][..c];
+                    dst.iter_mut().zip(src).for_each(|(d, &s)| *d = d.max(s));
+                }
+            }
+        }
+    }
+}
+
+/// Whether this CPU has AVX2 and FMA (what the i16 and fp32 networks need).
+pub(crate) fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+/// A native network's packed layers: the stem and the residual blocks.
+pub(crate) struct Layers<P> {
+    /// The stem convolution.
+    pub(crate) stem: P,
+    /// The residual blocks, in order.
+    pub(crate) blocks: Vec<Block<P>>,
+}
+
+impl<P> Layers<P> {
+    /// Every convolution of `w` packed by `pack`.
+    pub(crate) fn new(w: &ReidWeights, pack: impl Fn(&ConvWeights) -> P) -> Layers<P> {
+        let (stem, blocks) = w.layers(pack);
+        Layers { stem, blocks }
+    }
+}
+
+/// The re-ID network on AVX-512 BF16 (see the module docs).
+pub struct FastNet(Layers<Packed>);
 
 impl FastNet {
     /// Packs the weights; `None` when this CPU lacks AVX-512 BF16.
     pub fn new(w: &ReidWeights) -> Option<FastNet> {
-        if !(std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512bf16"))
-        {
-            return None;
-        }
-        let (stem, blocks) = w.layers(Packed::new);
-        Some(FastNet { stem, blocks })
+        let bf16 = std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512bf16");
+        bf16.then(|| FastNet(Layers::new(w, Packed::new)))
     }
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
-        forward_pooled(&self.stem, &self.blocks, crops, n, conv)
+        forward_pooled(&self.0, crops, n, conv)
     }
 }
 
 /// [`forward`] with the stem run by `conv` and its max pool after it.
 pub(crate) fn forward_pooled<P>(
-    stem: &P,
-    blocks: &[Block<P>],
+    net: &Layers<P>,
     crops: &[f32],
     n: usize,
     conv: impl Fn(&Act, usize, &P, Option<&Act>, bool) -> Act,
 ) -> Vec<f32> {
     let stem_pool = |x: &Act, n: usize, p: &P| maxpool3s2(&conv(x, n, p, None, true), n);
-    forward(stem, blocks, crops, n, stem_pool, &conv)
+    forward(net, crops, n, stem_pool, &conv)
 }
 
 /// The network's forward pass with `stem_pool` (the stem's convolution + bias + ReLU, then the
@@ -399,8 +421,7 @@ pub(crate) fn forward_pooled<P>(
 /// average pool and L2 normalisation. `n` normalised crops (`n x 3 x 128 x 64`, channel-major)
 /// in, `n x 512` out.
 pub(crate) fn forward<P>(
-    stem: &P,
-    blocks: &[Block<P>],
+    net: &Layers<P>,
     crops: &[f32],
     n: usize,
     stem_pool: impl Fn(&Act, usize, &P) -> Act,
@@ -428,8 +449,8 @@ pub(crate) fn forward<P>(
         c: 3,
         data,
     };
-    let mut x = stem_pool(&x, n, stem);
-    for b in blocks {
+    let mut x = stem_pool(&x, n, &net.stem);
+    for b in &net.blocks {
         let y = conv(&x, n, &b.conv1, None, true);
         let s = b.down.as_ref().map(|d| conv(&x, n, d, None, false));
         x = conv(&y, n, &b.conv2, Some(s.as_ref().unwrap_or(&x)), true);

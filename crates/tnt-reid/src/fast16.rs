@@ -11,9 +11,9 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{forward, maxpool3s2, out_size, Act};
+use crate::fast::{avx2_fma, forward, maxpool_image, out_size, pooled_size, Act, Layers};
 use crate::fast32::store_row;
-use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights};
+use crate::weights::{ConvSpec, ConvWeights, ReidWeights};
 use crate::wino::Wino;
 
 /// Output pixels per micro-kernel call.
@@ -275,11 +275,11 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
 
 /// The stem (convolution, bias, ReLU) and the 3x3 stride-2 max pool after it, one image at a
 /// time, so that the full-resolution stem output (2 MB per crop) never leaves the cache; the same
-/// values as [`conv`] then [`maxpool3s2`](crate::fast).
+/// values as [`conv`] then [`maxpool3s2`](crate::fast::maxpool3s2).
 fn stem_pool(x: &Act, n: usize, pc: &Packed) -> Act {
     let s = pc.spec;
     let (ho, wo) = out_size(x, s);
-    let (ph, pw) = ((ho - 1) / 2 + 1, (wo - 1) / 2 + 1);
+    let (ph, pw) = pooled_size(ho, wo);
     let cout = s.cout;
     let (iscale, xp) = quantised(x, n);
     let chunk_rows = chunk_rows(pc.kpairs);
@@ -292,13 +292,7 @@ fn stem_pool(x: &Act, n: usize, pc: &Packed) -> Act {
                 let m0 = img * ho * wo + ci * chunk_rows;
                 direct_rows(x, pc, &xp, &iscale, m0, part.len() / cout, part, None, true);
             }
-            let plane = Act {
-                h: ho,
-                w: wo,
-                c: cout,
-                data: full,
-            };
-            pooled.copy_from_slice(&maxpool3s2(&plane, 1).data);
+            maxpool_image(&full, ho, wo, cout, pooled);
         });
     Act {
         h: ph,
@@ -389,32 +383,24 @@ fn direct_rows(
 }
 
 /// The re-ID network in 16-bit integers on AVX2 (see the module docs).
-pub struct I16Net {
-    stem: Packed,
-    blocks: Vec<Block<Packed>>,
-}
+pub struct I16Net(Layers<Packed>);
 
 impl I16Net {
     /// Packs and quantises the weights; `None` when this CPU lacks AVX2 or FMA.
     pub fn new(w: &ReidWeights) -> Option<I16Net> {
-        if !(std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma"))
-        {
-            return None;
-        }
-        let (stem, blocks) = w.layers(Packed::new);
-        Some(I16Net { stem, blocks })
+        avx2_fma().then(|| I16Net(Layers::new(w, Packed::new)))
     }
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
-        forward(&self.stem, &self.blocks, crops, n, stem_pool, conv)
+        forward(&self.0, crops, n, stem_pool, conv)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fast::maxpool3s2;
 
     /// A tiny deterministic generator of values in [-1, 1).
     fn lcg(seed: &mut u64) -> f32 {
@@ -554,9 +540,7 @@ mod tests {
 
     #[test]
     fn winograd_and_direct_convolutions_match_an_f64_reference() {
-        if !(std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma"))
-        {
+        if !avx2_fma() {
             return;
         }
         let mut seed = 11;
@@ -634,9 +618,7 @@ mod tests {
 
     #[test]
     fn the_fused_stem_and_pool_give_the_unfused_values_bit_for_bit() {
-        if !(std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma"))
-        {
+        if !avx2_fma() {
             return;
         }
         let mut seed = 13;

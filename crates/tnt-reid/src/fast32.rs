@@ -7,8 +7,8 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{chunk_gemm, forward_pooled, out_size, taps, Act};
-use crate::weights::{Block, ConvSpec, ConvWeights, ReidWeights};
+use crate::fast::{avx2_fma, chunk_gemm, forward_pooled, out_size, taps, Act, Layers};
+use crate::weights::{ConvSpec, ConvWeights, ReidWeights};
 
 /// Output pixels per micro-kernel call.
 const MR: usize = 6;
@@ -168,25 +168,16 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
 }
 
 /// The re-ID network in fp32 on AVX2 + FMA (see the module docs).
-pub struct Fp32Net {
-    stem: Packed,
-    blocks: Vec<Block<Packed>>,
-}
+pub struct Fp32Net(Layers<Packed>);
 
 impl Fp32Net {
     /// Packs the weights; `None` when this CPU lacks AVX2 or FMA.
     pub fn new(w: &ReidWeights) -> Option<Fp32Net> {
-        if !(std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma"))
-        {
-            return None;
-        }
-        let (stem, blocks) = w.layers(Packed::new);
-        Some(Fp32Net { stem, blocks })
+        avx2_fma().then(|| Fp32Net(Layers::new(w, Packed::new)))
     }
 
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
-        forward_pooled(&self.stem, &self.blocks, crops, n, conv)
+        forward_pooled(&self.0, crops, n, conv)
     }
 }
