@@ -84,7 +84,8 @@ pub fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
         path: path.to_path_buf(),
         reason: e.to_string(),
     })?;
-    let rgb = img.to_rgb8();
+    // An RGB frame (every JPEG here) is taken as it is, without a copy.
+    let rgb = img.into_rgb8();
     let (w, h) = rgb.dimensions();
     Ok((w, h, rgb.into_raw()))
 }
