@@ -31,30 +31,29 @@ impl Gray {
             width.div_ceil(max_width).max(1)
         };
         let (w, h) = (width / k, height / k);
-        if k == 1 {
-            return Gray {
-                width: w,
-                height: h,
-                data: luma(&rgb[..3 * w * h]),
-                scale: 1,
-                full: (width, height),
-            };
-        }
         let mut data = vec![0u8; w * h];
-        let norm = 1.0 / (k * k) as f32;
-        for y in 0..h {
-            for x in 0..w {
-                let mut acc = 0.0f32;
+        if w > 0 {
+            // Row by row: the luma of each input row (f32, SIMD), summed into the output row in
+            // the order (dy, dx) of the plain per-pixel loop, so the values are the same bit for
+            // bit (tested against it).
+            let norm = 1.0 / (k * k) as f32;
+            let mut line = vec![0f32; w * k];
+            let mut acc = vec![0f32; w];
+            for (y, out) in data.chunks_exact_mut(w).enumerate() {
+                acc.fill(0.0);
                 for dy in 0..k {
                     let row = (y * k + dy) * width;
-                    for dx in 0..k {
-                        let i = 3 * (row + x * k + dx);
-                        acc += 0.299 * rgb[i] as f32
-                            + 0.587 * rgb[i + 1] as f32
-                            + 0.114 * rgb[i + 2] as f32;
-                    }
+                    luma_f32(&rgb[3 * row..3 * (row + w * k)], &mut line);
+                    accumulate(&mut acc, &line, k);
                 }
-                data[y * w + x] = (acc * norm + 0.5).min(255.0) as u8;
+                for (o, &a) in out.iter_mut().zip(&acc) {
+                    let v = a * norm + 0.5;
+                    debug_assert!((0.0..1024.0).contains(&v));
+                    // SAFETY: `v` is a finite value in 0.5..=255.5 (a mean of lumas, plus
+                    // 0.5), so it fits an i32; the integer clamp then equals the float
+                    // `.min(255.0) as u8`, and unlike a saturating `as` the whole loop vectorises.
+                    *o = unsafe { v.to_int_unchecked::<i32>() }.min(255) as u8;
+                }
             }
         }
         Gray {
@@ -79,53 +78,227 @@ impl Gray {
     }
 }
 
-/// The luma of each RGB pixel, rounded: the same f32 arithmetic as [`Gray::from_rgb`]'s general
-/// path at factor 1, in a form the compiler vectorises (a third of a feature frame's time before).
-fn luma(rgb: &[u8]) -> Vec<u8> {
-    let mut out = vec![0u8; rgb.len() / 3];
-    for (o, px) in out.iter_mut().zip(rgb.chunks_exact(3)) {
-        let v = 0.299 * px[0] as f32 + 0.587 * px[1] as f32 + 0.114 * px[2] as f32;
-        // `v` is never negative or NaN, so the integer clamp equals `.min(255.0) as u8`, and
-        // unlike the float one it vectorises.
-        *o = ((v + 0.5) as i32).min(255) as u8;
+/// Adds each run of `k` values of `line` to its entry of `acc`, one value after the other in
+/// row order (so the sums round as in the per-pixel loop); the common factors are unrolled at
+/// compile time, which lets the compiler vectorise across `acc`.
+fn accumulate(acc: &mut [f32], line: &[f32], k: usize) {
+    fn runs<const K: usize>(acc: &mut [f32], line: &[f32]) {
+        for (a, px) in acc.iter_mut().zip(line.chunks_exact(K)) {
+            for &l in px {
+                *a += l;
+            }
+        }
     }
-    out
+    match k {
+        1 => runs::<1>(acc, line),
+        2 => runs::<2>(acc, line),
+        3 => runs::<3>(acc, line),
+        4 => runs::<4>(acc, line),
+        _ => {
+            for (a, px) in acc.iter_mut().zip(line.chunks_exact(k)) {
+                for &l in px {
+                    *a += l;
+                }
+            }
+        }
+    }
+}
+
+/// The luma of one RGB pixel, in f32: what every grey value is made of.
+#[inline(always)]
+fn luma1(r: u8, g: u8, b: u8) -> f32 {
+    0.299 * r as f32 + 0.587 * g as f32 + 0.114 * b as f32
+}
+
+/// The f32 luma of each pixel of `rgb` into `out` (one per pixel), with AVX2 where the CPU has it
+/// (the same multiplications and additions in the same order, so the same values).
+fn luma_f32(rgb: &[u8], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked above).
+        unsafe { luma_f32_avx2(rgb, out) };
+        return;
+    }
+    luma_f32_scalar(rgb, out);
+}
+
+/// [`luma_f32`] one pixel at a time.
+fn luma_f32_scalar(rgb: &[u8], out: &mut [f32]) {
+    for (o, p) in out.iter_mut().zip(rgb.chunks_exact(3)) {
+        *o = luma1(p[0], p[1], p[2]);
+    }
+}
+
+/// [`luma_f32`] eight pixels at a time: two overlapping 16-byte loads, each channel gathered by
+/// byte shuffles, widened to f32, then `(0.299 r + 0.587 g) + 0.114 b` as in [`luma1`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn luma_f32_avx2(rgb: &[u8], out: &mut [f32]) {
+    use std::arch::x86_64::*;
+    let n = out.len().min(rgb.len() / 3);
+    // Pixels 0-4 come from the load at byte 0 (bytes 3c + ch), pixels 5-7 from the load at byte
+    // 8 (bytes 3c + ch - 8); -1 lanes are zeroed by the shuffle.
+    let masks = |ch: i8| {
+        let lo = _mm_setr_epi8(
+            ch,
+            3 + ch,
+            6 + ch,
+            9 + ch,
+            12 + ch,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+        );
+        let hi = _mm_setr_epi8(
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            7 + ch,
+            10 + ch,
+            13 + ch,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+            -1,
+        );
+        (lo, hi)
+    };
+    let (r_lo, r_hi) = masks(0);
+    let (g_lo, g_hi) = masks(1);
+    let (b_lo, b_hi) = masks(2);
+    let (cr, cg, cb) = (
+        _mm256_set1_ps(0.299),
+        _mm256_set1_ps(0.587),
+        _mm256_set1_ps(0.114),
+    );
+    let mut i = 0;
+    // The load at byte 8 reads bytes 3i + 8 .. 3i + 24.
+    while i + 8 <= n {
+        // SAFETY: 3i + 24 <= 3n <= rgb.len(), and i + 8 <= n <= out.len().
+        unsafe {
+            let p = rgb.as_ptr().add(3 * i);
+            let lo = _mm_loadu_si128(p as *const __m128i);
+            let hi = _mm_loadu_si128(p.add(8) as *const __m128i);
+            let chan = |ml, mh| {
+                let bytes = _mm_or_si128(_mm_shuffle_epi8(lo, ml), _mm_shuffle_epi8(hi, mh));
+                _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes))
+            };
+            let (r, g, b) = (chan(r_lo, r_hi), chan(g_lo, g_hi), chan(b_lo, b_hi));
+            let v = _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(cr, r), _mm256_mul_ps(cg, g)),
+                _mm256_mul_ps(cb, b),
+            );
+            _mm256_storeu_ps(out.as_mut_ptr().add(i), v);
+        }
+        i += 8;
+    }
+    luma_f32_scalar(&rgb[3 * i..3 * n], &mut out[i..n]);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The general path's formula at factor 1, written out pixel by pixel.
-    fn luma_reference(rgb: &[u8]) -> Vec<u8> {
-        rgb.chunks_exact(3)
-            .map(|p| {
+    /// The grey conversion as first written: every output pixel by itself, its k x k input
+    /// pixels summed in row order.
+    fn gray_reference(rgb: &[u8], width: usize, height: usize, k: usize) -> Vec<u8> {
+        let (w, h) = (width / k, height / k);
+        let norm = 1.0 / (k * k) as f32;
+        let mut data = vec![0u8; w * h];
+        for y in 0..h {
+            for x in 0..w {
                 let mut acc = 0.0f32;
-                acc += 0.299 * p[0] as f32 + 0.587 * p[1] as f32 + 0.114 * p[2] as f32;
-                (acc * 1.0 + 0.5).min(255.0) as u8
+                for dy in 0..k {
+                    let row = (y * k + dy) * width;
+                    for dx in 0..k {
+                        let i = 3 * (row + x * k + dx);
+                        acc += 0.299 * rgb[i] as f32
+                            + 0.587 * rgb[i + 1] as f32
+                            + 0.114 * rgb[i + 2] as f32;
+                    }
+                }
+                data[y * w + x] = (acc * norm + 0.5).min(255.0) as u8;
+            }
+        }
+        data
+    }
+
+    fn noise(n: usize, seed: u32) -> Vec<u8> {
+        let mut state = seed;
+        (0..n)
+            .map(|_| {
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                (state >> 24) as u8
             })
             .collect()
     }
 
     #[test]
-    fn the_fast_luma_gives_the_general_formula_bit_for_bit() {
-        // Every value of each channel against varied others, plus the extremes.
+    fn the_simd_luma_gives_the_per_pixel_formula_bit_for_bit() {
+        // Every value of each channel against varied others, the extremes, and noise, at lengths
+        // around the 8-pixel step.
         let mut rgb = Vec::new();
         for v in 0..=255u8 {
-            for (a, b) in [(0u8, 0u8), (255, 255), (v.wrapping_mul(7), v.wrapping_mul(13))] {
+            for (a, b) in [
+                (0u8, 0u8),
+                (255, 255),
+                (v.wrapping_mul(7), v.wrapping_mul(13)),
+            ] {
                 rgb.extend_from_slice(&[v, a, b, a, v, b, a, b, v]);
             }
         }
-        let mut state = 12345u32;
-        for _ in 0..30_000 {
-            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            rgb.push((state >> 24) as u8);
-        }
+        rgb.extend(noise(30_000, 12345));
         let n = rgb.len() / 3;
-        assert_eq!(luma(&rgb[..3 * n]), luma_reference(&rgb[..3 * n]));
+        for len in [0, 1, 7, 8, 9, 15, 16, 17, n - 1, n] {
+            let (mut fast, mut slow) = (vec![0f32; len], vec![0f32; len]);
+            luma_f32(&rgb[..3 * len], &mut fast);
+            luma_f32_scalar(&rgb[..3 * len], &mut slow);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&slow), "{len} pixels");
+        }
         let g = Gray::from_rgb(&rgb[..3 * n], n, 1, 0);
-        assert_eq!(g.data, luma_reference(&rgb[..3 * n]));
+        assert_eq!(g.data, gray_reference(&rgb[..3 * n], n, 1, 1));
         assert_eq!(g.data[0], 0);
-        assert_eq!(luma(&[255, 255, 255]), vec![255]);
+        assert_eq!(Gray::from_rgb(&[255, 255, 255], 1, 1, 0).data, vec![255]);
+    }
+
+    #[test]
+    fn downscaled_grey_frames_match_the_per_pixel_loop_bit_for_bit() {
+        // Sizes not divisible by the factor or by 8, factors 1-3 (max_width picks them).
+        for (width, height, max_width, k) in [
+            (37, 5, 0, 1),
+            (37, 5, 19, 2),
+            (38, 6, 19, 2),
+            (53, 7, 18, 3),
+            (41, 9, 10, 5),
+            (1920, 4, 960, 2),
+            (2, 2, 1, 2),
+            (1, 3, 1, 1),
+        ] {
+            let rgb = noise(3 * width * height, width as u32 * 7 + height as u32);
+            let g = Gray::from_rgb(&rgb, width, height, max_width);
+            assert_eq!(g.scale, k);
+            assert_eq!((g.width, g.height), (width / k, height / k));
+            assert_eq!(
+                g.data,
+                gray_reference(&rgb, width, height, k),
+                "{width}x{height} / {k}"
+            );
+        }
+        assert!(Gray::from_rgb(&[], 0, 0, 960).data.is_empty());
     }
 }
