@@ -366,6 +366,44 @@ pub(crate) fn maxpool_image(x: &[f32], h: usize, w: usize, c: usize, out: &mut [
     }
 }
 
+thread_local! {
+    /// Each thread's reusable f32 work buffer (see [`with_scratch`]).
+    static SCRATCH_F32: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Each thread's reusable u32 work buffer (see [`with_scratch`]).
+    static SCRATCH_U32: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// A type that has a per-thread reusable work buffer.
+pub(crate) trait ScratchElem: Copy + Default + 'static {
+    /// This thread's buffer of this type.
+    fn key() -> &'static std::thread::LocalKey<std::cell::RefCell<Vec<Self>>>;
+}
+
+impl ScratchElem for f32 {
+    fn key() -> &'static std::thread::LocalKey<std::cell::RefCell<Vec<f32>>> {
+        &SCRATCH_F32
+    }
+}
+
+impl ScratchElem for u32 {
+    fn key() -> &'static std::thread::LocalKey<std::cell::RefCell<Vec<u32>>> {
+        &SCRATCH_U32
+    }
+}
+
+/// Runs `f` on `len` values of this thread's work buffer of `T`, which is grown when needed and
+/// kept between calls, so a hot loop neither allocates nor zeroes it again. The values are left
+/// from earlier use: `f` must write each one before it reads it. `f` must not call back into
+/// rayon or into `with_scratch` for the same `T` (the buffer is borrowed while it runs).
+pub(crate) fn with_scratch<T: ScratchElem, R>(len: usize, f: impl FnOnce(&mut [T]) -> R) -> R {
+    T::key().with_borrow_mut(|buf| {
+        if buf.len() < len {
+            buf.resize(len, T::default());
+        }
+        f(&mut buf[..len])
+    })
+}
+
 /// Whether this CPU has AVX2 and FMA (what the i16 and fp32 networks need).
 pub(crate) fn avx2_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")

@@ -11,7 +11,9 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{avx2_fma, forward, maxpool_image, out_size, pooled_size, Act, Layers};
+use crate::fast::{
+    avx2_fma, forward, maxpool_image, out_size, pooled_size, with_scratch, Act, Layers,
+};
 use crate::fast32::store_row;
 use crate::weights::{ConvSpec, ConvWeights, ReidWeights};
 use crate::wino::Wino;
@@ -287,12 +289,14 @@ fn stem_pool(x: &Act, n: usize, pc: &Packed) -> Act {
     out.par_chunks_mut(ph * pw * cout)
         .enumerate()
         .for_each(|(img, pooled)| {
-            let mut full = vec![0.0f32; ho * wo * cout];
-            for (ci, part) in full.chunks_mut(chunk_rows * cout).enumerate() {
-                let m0 = img * ho * wo + ci * chunk_rows;
-                direct_rows(x, pc, &xp, &iscale, m0, part.len() / cout, part, None, true);
-            }
-            maxpool_image(&full, ho, wo, cout, pooled);
+            // The stem's output is written whole (every row by direct_rows) before the pool reads it.
+            with_scratch(ho * wo * cout, |full: &mut [f32]| {
+                for (ci, part) in full.chunks_mut(chunk_rows * cout).enumerate() {
+                    let m0 = img * ho * wo + ci * chunk_rows;
+                    direct_rows(x, pc, &xp, &iscale, m0, part.len() / cout, part, None, true);
+                }
+                maxpool_image(full, ho, wo, cout, pooled);
+            })
         });
     Act {
         h: ph,

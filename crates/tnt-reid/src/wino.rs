@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 
-use crate::fast::Act;
+use crate::fast::{with_scratch, Act};
 use crate::fast16::{kernel, weight_scale, A_MAX, MR, NR};
 use crate::weights::ConvWeights;
 
@@ -224,106 +224,114 @@ pub(crate) fn conv(
     // all images) makes output rows 2g and 2g + 1.
     let rows_per_chunk = (CHUNK_BYTES / (64 * cpairs * tw)).max(1);
     let tile_rows = n * th;
-    let mut out = vec![0.0f32; n * h * w * cout];
-    out.par_chunks_mut(rows_per_chunk * 2 * w * cout)
+    let len = n * h * w * cout;
+    // The output is not zeroed first: every value is written by an output tile below (the tiles
+    // cover the image, h and w being even), before `set_len` at the end.
+    let mut out: Vec<f32> = Vec::with_capacity(len);
+    out.spare_capacity_mut()[..len]
+        .par_chunks_mut(rows_per_chunk * 2 * w * cout)
         .enumerate()
         .for_each(|(ci, out_chunk)| {
             let g0 = ci * rows_per_chunk;
             let g1 = (g0 + rows_per_chunk).min(tile_rows);
             let rows = (g1 - g0) * tw;
-            // The transformed inputs, [16][rows][cpairs] (every word is written below).
-            let mut v = vec![0u32; 16 * rows * cpairs];
-            let mut rs = vec![0.0f32; rows];
-            for (r, rsr) in rs.iter_mut().enumerate() {
-                let g = g0 + r / tw;
-                let (img, ty, tx) = (g / th, g % th, r % tw);
-                *rsr = iscale[img];
-                let mut d = [std::ptr::null::<u16>(); 16];
-                for (k, p) in d.iter_mut().enumerate() {
-                    let iy = (2 * ty + k / 4) as isize - 1;
-                    let ix = (2 * tx + k % 4) as isize - 1;
-                    if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
-                        let px = (img * h + iy as usize) * w + ix as usize;
-                        *p = xq[px * cin..].as_ptr();
+            // The transformed inputs, [16][rows][cpairs]: every word is written below before
+            // the kernels read it.
+            with_scratch(16 * rows * cpairs, |v: &mut [u32]| {
+                let mut rs = vec![0.0f32; rows];
+                for (r, rsr) in rs.iter_mut().enumerate() {
+                    let g = g0 + r / tw;
+                    let (img, ty, tx) = (g / th, g % th, r % tw);
+                    *rsr = iscale[img];
+                    let mut d = [std::ptr::null::<u16>(); 16];
+                    for (k, p) in d.iter_mut().enumerate() {
+                        let iy = (2 * ty + k / 4) as isize - 1;
+                        let ix = (2 * tx + k % 4) as isize - 1;
+                        if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
+                            let px = (img * h + iy as usize) * w + ix as usize;
+                            *p = xq[px * cin..].as_ptr();
+                        }
                     }
-                }
-                for cb in 0..cin / 16 {
-                    let mut dc = d;
-                    for p in dc.iter_mut().filter(|p| !p.is_null()) {
-                        // SAFETY: the pixel's cin values lie in `xq`, cb * 16 + 16 <= cin.
-                        *p = unsafe { p.add(cb * 16) };
-                    }
-                    // SAFETY: Wino is only used by I16Net, built only when the CPU has avx2;
-                    // the 16 reads of 16 values lie within `xq`, the 16 writes of 8 words within
-                    // `v` (position stride rows * cpairs).
-                    unsafe {
-                        input_tile(&dc, v.as_mut_ptr().add(r * cpairs + cb * 8), rows * cpairs)
-                    };
-                }
-            }
-            // The 16 products of MR tiles and NR channels, [16][MR][NR]: made and used at once,
-            // so they stay in the L1 cache.
-            let mut prod = [0.0f32; 16 * MR * NR];
-            let base = out_chunk.as_mut_ptr();
-            for t in 0..ntiles {
-                for r0 in (0..rows).step_by(MR) {
-                    let nr = (rows - r0).min(MR);
-                    for xi in 0..16 {
-                        // SAFETY: as for the direct path's kernel (fast16::conv): it reads rows
-                        // r0..r0+MR of position xi's `v` (clamped to `rows`), one weight tile,
-                        // the row scales of the rows it stores and NR channel scales and zero
-                        // biases, and writes `nr` rows of NR values to `prod`.
+                    for cb in 0..cin / 16 {
+                        let mut dc = d;
+                        for p in dc.iter_mut().filter(|p| !p.is_null()) {
+                            // SAFETY: the pixel's cin values lie in `xq`, cb * 16 + 16 <= cin.
+                            *p = unsafe { p.add(cb * 16) };
+                        }
+                        // SAFETY: Wino is only used by I16Net, built only when the CPU has avx2;
+                        // the 16 reads of 16 values lie within `xq`, the 16 writes of 8 words within
+                        // `v` (position stride rows * cpairs).
                         unsafe {
-                            kernel(
-                                cpairs,
-                                v.as_ptr().add((xi * rows + r0) * cpairs),
-                                cpairs,
-                                wp.w.as_ptr().add((xi * ntiles + t) * cpairs * NR),
-                                rs.as_ptr().add(r0),
-                                wp.scale.as_ptr().add(xi * cout + t * NR),
-                                zeros.as_ptr(),
-                                prod.as_mut_ptr().add(xi * MR * NR),
-                                NR,
-                                nr,
-                                std::ptr::null(),
-                                false,
-                            );
-                        }
+                            input_tile(&dc, v.as_mut_ptr().add(r * cpairs + cb * 8), rows * cpairs)
+                        };
                     }
-                    for r in r0..r0 + nr {
-                        let g = g0 + r / tw;
-                        let tx = r % tw;
-                        // The tile's output pixels, relative to the chunk and to the output.
-                        let local =
-                            [0, 1, w, w + 1].map(|o| ((2 * (g - g0)) * w + 2 * tx + o) * cout);
-                        let global = (2 * g0) * w * cout;
-                        for half in 0..NR / 8 {
-                            let c0 = t * NR + half * 8;
-                            // SAFETY: avx2 as above; 16 reads of 8 values within `prod`
-                            // (position stride MR * NR), 8 biases, and the tile's 4 output (and
-                            // residual) pixels' 8 channels, inside the chunk (it holds whole tile
-                            // rows) and inside `res` (laid out as the output).
+                }
+                // The 16 products of MR tiles and NR channels, [16][MR][NR]: made and used at once,
+                // so they stay in the L1 cache.
+                let mut prod = [0.0f32; 16 * MR * NR];
+                let base = out_chunk.as_mut_ptr().cast::<f32>();
+                for t in 0..ntiles {
+                    for r0 in (0..rows).step_by(MR) {
+                        let nr = (rows - r0).min(MR);
+                        for xi in 0..16 {
+                            // SAFETY: as for the direct path's kernel (fast16::conv): it reads rows
+                            // r0..r0+MR of position xi's `v` (clamped to `rows`), one weight tile,
+                            // the row scales of the rows it stores and NR channel scales and zero
+                            // biases, and writes `nr` rows of NR values to `prod`.
                             unsafe {
-                                let outp = local.map(|l| base.add(l + c0));
-                                let resp = local.map(|l| {
-                                    res.map_or(std::ptr::null(), |x| {
-                                        x.data.as_ptr().add(global + l + c0)
-                                    })
-                                });
-                                output_tile(
-                                    prod.as_ptr().add((r - r0) * NR + half * 8),
-                                    MR * NR,
-                                    wp.bias.as_ptr().add(c0),
-                                    outp,
-                                    resp,
-                                    relu,
-                                )
-                            };
+                                kernel(
+                                    cpairs,
+                                    v.as_ptr().add((xi * rows + r0) * cpairs),
+                                    cpairs,
+                                    wp.w.as_ptr().add((xi * ntiles + t) * cpairs * NR),
+                                    rs.as_ptr().add(r0),
+                                    wp.scale.as_ptr().add(xi * cout + t * NR),
+                                    zeros.as_ptr(),
+                                    prod.as_mut_ptr().add(xi * MR * NR),
+                                    NR,
+                                    nr,
+                                    std::ptr::null(),
+                                    false,
+                                );
+                            }
+                        }
+                        for r in r0..r0 + nr {
+                            let g = g0 + r / tw;
+                            let tx = r % tw;
+                            // The tile's output pixels, relative to the chunk and to the output.
+                            let local =
+                                [0, 1, w, w + 1].map(|o| ((2 * (g - g0)) * w + 2 * tx + o) * cout);
+                            let global = (2 * g0) * w * cout;
+                            for half in 0..NR / 8 {
+                                let c0 = t * NR + half * 8;
+                                // SAFETY: avx2 as above; 16 reads of 8 values within `prod`
+                                // (position stride MR * NR), 8 biases, and the tile's 4 output (and
+                                // residual) pixels' 8 channels, inside the chunk (it holds whole tile
+                                // rows) and inside `res` (laid out as the output).
+                                unsafe {
+                                    let outp = local.map(|l| base.add(l + c0));
+                                    let resp = local.map(|l| {
+                                        res.map_or(std::ptr::null(), |x| {
+                                            x.data.as_ptr().add(global + l + c0)
+                                        })
+                                    });
+                                    output_tile(
+                                        prod.as_ptr().add((r - r0) * NR + half * 8),
+                                        MR * NR,
+                                        wp.bias.as_ptr().add(c0),
+                                        outp,
+                                        resp,
+                                        relu,
+                                    )
+                                };
+                            }
                         }
                     }
                 }
-            }
+            })
         });
+    // SAFETY: the chunks above wrote all `len` values (see the comment at `out`).
+    unsafe { out.set_len(len) };
     Act {
         h,
         w,
