@@ -82,25 +82,21 @@ impl Gray {
 /// row order (so the sums round as in the per-pixel loop); the common factors are unrolled at
 /// compile time, which lets the compiler vectorise across `acc`.
 fn accumulate(acc: &mut [f32], line: &[f32], k: usize) {
-    fn runs<const K: usize>(acc: &mut [f32], line: &[f32]) {
-        for (a, px) in acc.iter_mut().zip(line.chunks_exact(K)) {
+    // Inlined into each arm below, where `k` is a constant.
+    #[inline(always)]
+    fn runs(acc: &mut [f32], line: &[f32], k: usize) {
+        for (a, px) in acc.iter_mut().zip(line.chunks_exact(k)) {
             for &l in px {
                 *a += l;
             }
         }
     }
     match k {
-        1 => runs::<1>(acc, line),
-        2 => runs::<2>(acc, line),
-        3 => runs::<3>(acc, line),
-        4 => runs::<4>(acc, line),
-        _ => {
-            for (a, px) in acc.iter_mut().zip(line.chunks_exact(k)) {
-                for &l in px {
-                    *a += l;
-                }
-            }
-        }
+        1 => runs(acc, line, 1),
+        2 => runs(acc, line, 2),
+        3 => runs(acc, line, 3),
+        4 => runs(acc, line, 4),
+        _ => runs(acc, line, k),
     }
 }
 
@@ -136,46 +132,24 @@ fn luma_f32_scalar(rgb: &[u8], out: &mut [f32]) {
 unsafe fn luma_f32_avx2(rgb: &[u8], out: &mut [f32]) {
     use std::arch::x86_64::*;
     let n = out.len().min(rgb.len() / 3);
-    // Pixels 0-4 come from the load at byte 0 (bytes 3c + ch), pixels 5-7 from the load at byte
-    // 8 (bytes 3c + ch - 8); -1 lanes are zeroed by the shuffle.
+    // The byte shuffles that gather channel `ch` of 8 pixels: pixels 0-4 from the load at byte 0
+    // (byte 3p + ch), pixels 5-7 from the load at byte 8 (byte 3p + ch - 8); -1 lanes become 0.
     let masks = |ch: i8| {
-        let lo = _mm_setr_epi8(
-            ch,
-            3 + ch,
-            6 + ch,
-            9 + ch,
-            12 + ch,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-        );
-        let hi = _mm_setr_epi8(
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            7 + ch,
-            10 + ch,
-            13 + ch,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-            -1,
-        );
-        (lo, hi)
+        let (mut lo, mut hi) = ([-1i8; 16], [-1i8; 16]);
+        for p in 0..8i8 {
+            if p < 5 {
+                lo[p as usize] = 3 * p + ch;
+            } else {
+                hi[p as usize] = 3 * p + ch - 8;
+            }
+        }
+        // SAFETY: each array holds 16 bytes.
+        unsafe {
+            (
+                _mm_loadu_si128(lo.as_ptr().cast()),
+                _mm_loadu_si128(hi.as_ptr().cast()),
+            )
+        }
     };
     let (r_lo, r_hi) = masks(0);
     let (g_lo, g_hi) = masks(1);
@@ -278,12 +252,13 @@ mod tests {
 
     #[test]
     fn downscaled_grey_frames_match_the_per_pixel_loop_bit_for_bit() {
-        // Sizes not divisible by the factor or by 8, factors 1-3 (max_width picks them).
+        // Sizes not divisible by the factor or by 8, factors 1-5 (max_width picks them).
         for (width, height, max_width, k) in [
             (37, 5, 0, 1),
             (37, 5, 19, 2),
             (38, 6, 19, 2),
             (53, 7, 18, 3),
+            (45, 8, 12, 4),
             (41, 9, 10, 5),
             (1920, 4, 960, 2),
             (2, 2, 1, 2),
