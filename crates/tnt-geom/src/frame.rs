@@ -125,6 +125,28 @@ fn luma_f32_scalar(rgb: &[u8], out: &mut [f32]) {
     }
 }
 
+/// The byte shuffles that gather each channel of 8 RGB pixels for [`luma_f32_avx2`], as (from
+/// the load at byte 0, from the load at byte 8) for R, G and B: pixels 0-4 come from the first
+/// (byte 3p + ch), pixels 5-7 from the second (byte 3p + ch - 8); -1 lanes become 0.
+const SHUFFLES: [[i8; 16]; 6] = {
+    let mut m = [[-1i8; 16]; 6];
+    let mut ch = 0;
+    while ch < 3 {
+        let mut p = 0;
+        while p < 8 {
+            let byte = 3 * p as i8 + ch as i8;
+            if p < 5 {
+                m[2 * ch][p] = byte;
+            } else {
+                m[2 * ch + 1][p] = byte - 8;
+            }
+            p += 1;
+        }
+        ch += 1;
+    }
+    m
+};
+
 /// [`luma_f32`] eight pixels at a time: two overlapping 16-byte loads, each channel gathered by
 /// byte shuffles, widened to f32, then `(0.299 r + 0.587 g) + 0.114 b` as in [`luma1`].
 #[cfg(target_arch = "x86_64")]
@@ -132,28 +154,11 @@ fn luma_f32_scalar(rgb: &[u8], out: &mut [f32]) {
 unsafe fn luma_f32_avx2(rgb: &[u8], out: &mut [f32]) {
     use std::arch::x86_64::*;
     let n = out.len().min(rgb.len() / 3);
-    // The byte shuffles that gather channel `ch` of 8 pixels: pixels 0-4 from the load at byte 0
-    // (byte 3p + ch), pixels 5-7 from the load at byte 8 (byte 3p + ch - 8); -1 lanes become 0.
-    let masks = |ch: i8| {
-        let (mut lo, mut hi) = ([-1i8; 16], [-1i8; 16]);
-        for p in 0..8i8 {
-            if p < 5 {
-                lo[p as usize] = 3 * p + ch;
-            } else {
-                hi[p as usize] = 3 * p + ch - 8;
-            }
-        }
-        // SAFETY: each array holds 16 bytes.
-        unsafe {
-            (
-                _mm_loadu_si128(lo.as_ptr().cast()),
-                _mm_loadu_si128(hi.as_ptr().cast()),
-            )
-        }
+    let load = |m: &[i8; 16]| {
+        // SAFETY: the array holds 16 bytes.
+        unsafe { _mm_loadu_si128(m.as_ptr().cast()) }
     };
-    let (r_lo, r_hi) = masks(0);
-    let (g_lo, g_hi) = masks(1);
-    let (b_lo, b_hi) = masks(2);
+    let [r_lo, r_hi, g_lo, g_hi, b_lo, b_hi] = SHUFFLES.each_ref().map(load);
     let (cr, cg, cb) = (
         _mm256_set1_ps(0.299),
         _mm256_set1_ps(0.587),
