@@ -404,6 +404,39 @@ pub(crate) fn with_scratch<T: ScratchElem, R>(len: usize, f: impl FnOnce(&mut [T
     })
 }
 
+/// Packed weights whose first value sits on a 64-byte boundary, so that the AVX2 kernels can load
+/// every 16-value row of a weight tile with aligned loads. (x86-64's generic tuning splits each
+/// unaligned 256-bit load into two 128-bit halves, and the second half costs a shuffle on the
+/// vector pipes the multiply-adds need.)
+pub(crate) struct Aligned<T> {
+    buf: Vec<T>,
+    off: usize,
+    len: usize,
+}
+
+impl<T: Copy + Default> Aligned<T> {
+    /// `v`'s values, copied to a 64-byte boundary.
+    pub(crate) fn new(v: &[T]) -> Aligned<T> {
+        let size = std::mem::size_of::<T>().max(1);
+        let spare = 64 / size;
+        let mut buf = vec![T::default(); v.len() + spare];
+        let off = buf.as_ptr().align_offset(64).min(spare);
+        buf[off..off + v.len()].copy_from_slice(v);
+        Aligned {
+            buf,
+            off,
+            len: v.len(),
+        }
+    }
+}
+
+impl<T> std::ops::Deref for Aligned<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.buf[self.off..self.off + self.len]
+    }
+}
+
 /// Whether this CPU has AVX2 and FMA (what the i16 and fp32 networks need).
 pub(crate) fn avx2_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -506,4 +539,23 @@ pub(crate) fn forward<P>(
         o.iter_mut().for_each(|v| *v /= norm);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Aligned;
+
+    #[test]
+    fn aligned_buffers_start_on_64_bytes_and_hold_the_values() {
+        for len in [0usize, 1, 15, 16, 17, 1000] {
+            let v: Vec<u32> = (0..len as u32).map(|i| i * 7 + 1).collect();
+            let a = Aligned::new(&v);
+            assert_eq!(&a[..], &v[..], "length {len}");
+            assert_eq!(a.as_ptr() as usize % 64, 0, "length {len}");
+            let f: Vec<f32> = v.iter().map(|&x| x as f32 * 0.5).collect();
+            let b = Aligned::new(&f);
+            assert_eq!(&b[..], &f[..]);
+            assert_eq!(b.as_ptr() as usize % 64, 0, "length {len}");
+        }
+    }
 }

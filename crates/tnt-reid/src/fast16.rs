@@ -12,7 +12,7 @@
 use rayon::prelude::*;
 
 use crate::fast::{
-    avx2_fma, forward, maxpool_image, out_size, pooled_size, with_scratch, Act, Layers,
+    avx2_fma, forward, maxpool_image, out_size, pooled_size, with_scratch, Act, Aligned, Layers,
 };
 use crate::fast32::store_row;
 use crate::weights::{ConvSpec, ConvWeights, ReidWeights};
@@ -100,7 +100,7 @@ pub(crate) fn weight_scale(w: impl Iterator<Item = f64>, n: usize, a_max: f32) -
 struct Packed {
     spec: ConvSpec,
     kpairs: usize,
-    w: Vec<u32>,
+    w: Aligned<u32>,
     scale: Vec<f32>,
     bias: Vec<f32>,
     /// The same convolution packed for Winograd F(2x2, 3x3), where it has that form.
@@ -142,7 +142,7 @@ impl Packed {
         Packed {
             spec: s,
             kpairs,
-            w,
+            w: Aligned::new(&w),
             scale,
             bias: c.bias.clone(),
             wino: Wino::new(c),
@@ -178,8 +178,8 @@ pub(crate) unsafe fn kernel(
         *p = a.add(r.min(rows - 1) * lda);
     }
     for p in 0..kpairs {
-        let w0 = _mm256_loadu_si256(w.add(p * NR) as *const __m256i);
-        let w1 = _mm256_loadu_si256(w.add(p * NR + 8) as *const __m256i);
+        let w0 = _mm256_load_si256(w.add(p * NR) as *const __m256i);
+        let w1 = _mm256_load_si256(w.add(p * NR + 8) as *const __m256i);
         for (accr, ap) in acc.iter_mut().zip(&rp) {
             let x = _mm256_set1_epi32(*ap.add(p) as i32);
             accr[0] = _mm256_add_epi32(accr[0], _mm256_madd_epi16(x, w0));
@@ -404,15 +404,8 @@ impl I16Net {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::conv_ref::{lcg, random_conv, reference};
     use crate::fast::maxpool3s2;
-
-    /// A tiny deterministic generator of values in [-1, 1).
-    fn lcg(seed: &mut u64) -> f32 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*seed >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-    }
 
     #[test]
     fn no_channel_can_overflow_its_i32_sums() {
@@ -493,53 +486,6 @@ mod tests {
         assert!(q.iter().any(|&q| (q as i16).unsigned_abs() == A_MAX as u16));
         assert_eq!(unsafe { max_abs(&[]) }, 0.0);
         assert_eq!(unsafe { max_abs(&[f32::NAN, -2.0]) }, 2.0);
-    }
-
-    /// A random convolution of shape `spec`, weights in [-0.1, 0.1), biases in [-0.5, 0.5).
-    fn random_conv(spec: ConvSpec, seed: &mut u64) -> ConvWeights {
-        let kk = spec.cin * spec.k * spec.k;
-        ConvWeights {
-            spec,
-            weight: (0..spec.cout * kk).map(|_| 0.1 * lcg(seed)).collect(),
-            bias: (0..spec.cout).map(|_| 0.5 * lcg(seed)).collect(),
-        }
-    }
-
-    /// The convolution in f64, straight from its definition, with the residual and ReLU.
-    fn reference(x: &Act, n: usize, c: &ConvWeights, res: Option<&Act>, relu: bool) -> Vec<f64> {
-        let s = c.spec;
-        let (ho, wo) = out_size(x, s);
-        let pad = s.pad() as isize;
-        let mut out = vec![0.0f64; n * ho * wo * s.cout];
-        for img in 0..n {
-            for oy in 0..ho {
-                for ox in 0..wo {
-                    for o in 0..s.cout {
-                        let mut v = c.bias[o] as f64;
-                        for ky in 0..s.k {
-                            for kx in 0..s.k {
-                                let iy = (oy * s.stride + ky) as isize - pad;
-                                let ix = (ox * s.stride + kx) as isize - pad;
-                                if iy < 0 || ix < 0 || iy >= x.h as isize || ix >= x.w as isize {
-                                    continue;
-                                }
-                                let px = (img * x.h + iy as usize) * x.w + ix as usize;
-                                for ci in 0..s.cin {
-                                    v += x.data[px * s.cin + ci] as f64
-                                        * c.weight[((o * s.cin + ci) * s.k + ky) * s.k + kx] as f64;
-                                }
-                            }
-                        }
-                        let at = ((img * ho + oy) * wo + ox) * s.cout + o;
-                        if let Some(r) = res {
-                            v += r.data[at] as f64;
-                        }
-                        out[at] = if relu { v.max(0.0) } else { v };
-                    }
-                }
-            }
-        }
-        out
     }
 
     #[test]

@@ -7,7 +7,7 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{avx2_fma, chunk_gemm, forward_pooled, out_size, taps, Act, Layers};
+use crate::fast::{avx2_fma, chunk_gemm, forward_pooled, out_size, taps, Act, Aligned, Layers};
 use crate::weights::{ConvSpec, ConvWeights, ReidWeights};
 
 /// Output pixels per micro-kernel call.
@@ -20,7 +20,7 @@ const NR: usize = 16;
 struct Packed {
     spec: ConvSpec,
     k: usize,
-    w: Vec<f32>,
+    w: Aligned<f32>,
     bias: Vec<f32>,
 }
 
@@ -44,7 +44,7 @@ impl Packed {
         Packed {
             spec: s,
             k,
-            w,
+            w: Aligned::new(&w),
             bias: c.bias.clone(),
         }
     }
@@ -75,8 +75,8 @@ unsafe fn kernel(
         *p = a.add(r.min(rows - 1) * lda);
     }
     for p in 0..k {
-        let w0 = _mm256_loadu_ps(w.add(p * NR));
-        let w1 = _mm256_loadu_ps(w.add(p * NR + 8));
+        let w0 = _mm256_load_ps(w.add(p * NR));
+        let w1 = _mm256_load_ps(w.add(p * NR + 8));
         for (accr, ap) in acc.iter_mut().zip(&rp) {
             let x = _mm256_broadcast_ss(&*ap.add(p));
             accr[0] = _mm256_fmadd_ps(x, w0, accr[0]);

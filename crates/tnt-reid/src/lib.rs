@@ -12,6 +12,8 @@
 #![warn(missing_docs)]
 
 pub mod cache;
+#[cfg(all(test, target_arch = "x86_64"))]
+mod conv_ref;
 pub mod crop;
 mod embed;
 mod error;

@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{with_scratch, Act};
+use crate::fast::{with_scratch, Act, Aligned};
 use crate::fast16::{kernel, weight_scale, A_MAX, MR, NR};
 use crate::weights::ConvWeights;
 
@@ -24,7 +24,7 @@ pub(crate) struct Wino {
     cin: usize,
     cout: usize,
     /// i16 channel pairs of the transformed weights, `[16][cout / NR][cin / 2][NR]`.
-    pub(crate) w: Vec<u32>,
+    pub(crate) w: Aligned<u32>,
     /// Dequantisation scale per position and output channel, `[16][cout]`.
     scale: Vec<f32>,
     bias: Vec<f32>,
@@ -104,7 +104,7 @@ impl Wino {
         Some(Wino {
             cin,
             cout,
-            w,
+            w: Aligned::new(&w),
             scale,
             bias: c.bias.clone(),
         })
