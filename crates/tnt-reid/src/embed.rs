@@ -152,7 +152,8 @@ impl Embedder {
             "burn" => 0,
             "bf16-avx512" => 1,
             "i16-avx2" => 4,
-            _ => 2,
+            // 2 was the fp32 network before its 3x3 convolutions became Winograd F(4x4, 3x3).
+            _ => 5,
         };
         self.fingerprint ^ numerics
     }

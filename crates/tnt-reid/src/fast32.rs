@@ -1,19 +1,22 @@
 //! A fast fp32 CPU forward pass of the re-ID network for x86-64 with AVX2 and FMA, used on CPUs
 //! without AVX-512 BF16 when `TNT_REID_BACKEND=fp32` asks for it (else [`crate::fast16`]'s i16
-//! network runs there): every convolution is an im2col GEMM in fp32, multiplied with
-//! `vfmadd231ps` by a 6 x 16 micro-kernel (12 accumulator registers), activations channel-last, as
-//! in [`crate::fast`]. Embeddings agree with the fp32 burn network to rounding (checked by the
-//! tests). [`Fp32Net::new`] returns `None` on CPUs without the instructions.
+//! network runs there): the 3x3 stride-1 convolutions run as Winograd F(4x4, 3x3)
+//! ([`crate::wino43`]), the rest (the stem, the stride-2 and the 1x1 convolutions) as im2col
+//! GEMMs, all multiplied in fp32 with `vfmadd231ps` by a 6 x 16 micro-kernel (12 accumulator
+//! registers), activations channel-last, as in [`crate::fast`]. Embeddings agree with the fp32
+//! burn network to rounding (checked by the tests). [`Fp32Net::new`] returns `None` on CPUs
+//! without the instructions.
 
 use rayon::prelude::*;
 
 use crate::fast::{avx2_fma, chunk_gemm, forward_pooled, out_size, taps, Act, Aligned, Layers};
 use crate::weights::{ConvSpec, ConvWeights, ReidWeights};
+use crate::wino43::Wino43;
 
 /// Output pixels per micro-kernel call.
-const MR: usize = 6;
+pub(crate) const MR: usize = 6;
 /// Output channels per micro-kernel call (two 8-lane registers).
-const NR: usize = 16;
+pub(crate) const NR: usize = 16;
 
 /// A convolution packed for the kernel: weights `[cout / NR][k][NR]`, k = (ky, kx, c) as im2col
 /// writes rows.
@@ -22,6 +25,8 @@ struct Packed {
     k: usize,
     w: Aligned<f32>,
     bias: Vec<f32>,
+    /// The same convolution packed for Winograd F(4x4, 3x3), where it has that form.
+    wino: Option<Wino43>,
 }
 
 impl Packed {
@@ -46,6 +51,7 @@ impl Packed {
             k,
             w: Aligned::new(&w),
             bias: c.bias.clone(),
+            wino: Wino43::new(c),
         }
     }
 }
@@ -55,7 +61,7 @@ impl Packed {
 /// `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows.
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn kernel(
+pub(crate) unsafe fn kernel(
     k: usize,
     a: *const f32,
     lda: usize,
@@ -124,6 +130,9 @@ fn conv(x: &Act, n: usize, pc: &Packed, res: Option<&Act>, relu: bool) -> Act {
     let s = pc.spec;
     let (ho, wo) = out_size(x, s);
     let m = n * ho * wo;
+    if let Some(wp) = pc.wino.as_ref().filter(|wp| wp.fits(x)) {
+        return crate::wino43::conv(x, n, wp, res, relu);
+    }
     let (cout, k, c) = (s.cout, pc.k, x.c);
     let mut out = vec![0.0f32; m * cout];
     // Rows per parallel chunk: about 256 KB of A, a multiple of MR.
@@ -179,5 +188,91 @@ impl Fp32Net {
     /// Embeds `n` normalised crops (`n x 3 x 128 x 64`, channel-major): `n x 512` L2-normalised.
     pub fn embed(&self, crops: &[f32], n: usize) -> Vec<f32> {
         forward_pooled(&self.0, crops, n, conv)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::conv_ref::{lcg, random_conv, reference};
+
+    #[test]
+    fn winograd_and_direct_convolutions_match_an_f64_reference() {
+        if !avx2_fma() {
+            return;
+        }
+        let mut seed = 17;
+        // Three images of different magnitudes; tile counts that do not fill the 6-row kernel
+        // or a chunk (20 x 12 at 16 channels: 15 tiles per image), a chunk boundary inside an
+        // image (64 x 32 at 512 channels: 128 tiles per image, 48 per chunk), 4 x 4 (one tile),
+        // and sizes that take the direct path: a height that is not a multiple of 4, input
+        // channels that are not a multiple of 8, a stride-2 and a 1x1 convolution.
+        for (h, w, cin, cout, k, stride, wino) in [
+            (4, 4, 8, 16, 3, 1, true),
+            (20, 12, 16, 32, 3, 1, true),
+            (64, 32, 512, 16, 3, 1, true),
+            (8, 8, 64, 48, 3, 1, true),
+            (6, 8, 16, 16, 3, 1, false),
+            (8, 8, 3, 16, 3, 1, false),
+            (8, 6, 32, 32, 3, 2, false),
+            (8, 6, 32, 16, 1, 2, false),
+        ] {
+            let n = 3;
+            let spec = ConvSpec {
+                cin,
+                cout,
+                k,
+                stride,
+            };
+            let c = random_conv(spec, &mut seed);
+            let x = Act {
+                h,
+                w,
+                c: cin,
+                data: (0..n * h * w * cin)
+                    .map(|i| [1.0, 30.0, 0.02][i / (h * w * cin)] * lcg(&mut seed))
+                    .collect(),
+            };
+            let (ho, wo) = out_size(&x, spec);
+            let res = Act {
+                h: ho,
+                w: wo,
+                c: cout,
+                data: (0..n * ho * wo * cout).map(|_| lcg(&mut seed)).collect(),
+            };
+            let p = Packed::new(&c);
+            assert_eq!(
+                p.wino.as_ref().is_some_and(|wp| wp.fits(&x)),
+                wino,
+                "{spec:?} {h}x{w}"
+            );
+            let mut direct = Packed::new(&c);
+            direct.wino = None;
+            for (res, relu) in [(None, false), (Some(&res), true)] {
+                let want = reference(&x, n, &c, res, relu);
+                for net in [&p, &direct] {
+                    let got = conv(&x, n, net, res, relu);
+                    assert_eq!((got.h, got.w, got.c), (ho, wo, cout));
+                    // Errors per image, against that image's largest output: fp32 rounding,
+                    // which F(4x4, 3x3)'s transforms (factors up to 8 and 1/24) amplify.
+                    let tol = if net.wino.is_some() { 5e-5 } else { 1e-5 };
+                    let per = ho * wo * cout;
+                    for img in 0..n {
+                        let want = &want[img * per..(img + 1) * per];
+                        let got = &got.data[img * per..(img + 1) * per];
+                        let top = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                        let err = want
+                            .iter()
+                            .zip(got)
+                            .fold(0.0f64, |m, (a, &b)| m.max((a - b as f64).abs()));
+                        assert!(
+                            err <= tol * top,
+                            "{spec:?} {h}x{w} image {img} wino {}: error {err} of {top}",
+                            net.wino.is_some()
+                        );
+                    }
+                }
+            }
+        }
     }
 }

@@ -7,8 +7,10 @@
 //! imports the torch checkpoint (legacy `.t7` or zip `.pt`, read by `pytorch-reader`) and folds each
 //! batch norm into its convolution; the result is saved as safetensors. [`ReidNet`] runs it in burn
 //! (flex on the CPU, CUDA with the `cuda` feature); on x86-64 CPUs [`FastNet`] (bf16, AVX-512 BF16)
-//! or [`I16Net`] (16-bit integers, its 3x3 convolutions as Winograd F(2x2, 3x3), AVX2 + FMA; [`Fp32Net`] in fp32 on request) runs it natively instead. [`crop`] cuts and normalises detection crops,
-//! [`Embedder`] batches them across frames, and [`cache`] keeps a sequence's embeddings on disk.
+//! or [`I16Net`] (16-bit integers, its 3x3 convolutions as Winograd F(2x2, 3x3), AVX2 + FMA;
+//! [`Fp32Net`] in fp32 on request, its 3x3 convolutions as Winograd F(4x4, 3x3)) runs it natively
+//! instead. [`crop`] cuts and normalises detection crops, [`Embedder`] batches them across frames,
+//! and [`cache`] keeps a sequence's embeddings on disk.
 #![warn(missing_docs)]
 
 pub mod cache;
@@ -27,6 +29,8 @@ mod net;
 mod weights;
 #[cfg(target_arch = "x86_64")]
 mod wino;
+#[cfg(target_arch = "x86_64")]
+mod wino43;
 
 pub use embed::{decode, has_images, Embedder, AVX2_BATCH, DEFAULT_BATCH};
 pub use error::{ReidError, Result};

@@ -1,0 +1,366 @@
+//! Winograd F(4x4, 3x3) in fp32 for the fp32 network's 3x3 stride-1 convolutions: each 4 x 4
+//! block of outputs comes from a 6 x 6 input patch in 36 products per input channel instead of
+//! 144, so these layers need 4x fewer multiply-adds (F(2x2, 3x3) needs 2.25x fewer). The larger
+//! tile's transforms multiply by up to 8, which fp32 absorbs but 16-bit integers would not, so this
+//! is the fp32 network's form. The weight transform (G g G^T) is done in f64, the input (B^T d B)
+//! and output (A^T m A) transforms in f32 with AVX2 + FMA; the 36 products are GEMMs on the fp32
+//! direct path's kernel, each block's output transform (with bias, residual and ReLU) run while
+//! its products are in the L1 cache.
+
+use rayon::prelude::*;
+
+use crate::fast::{with_scratch, Act, Aligned};
+use crate::fast32::{kernel, MR, NR};
+use crate::weights::ConvWeights;
+
+/// Positions of a transformed tile (6 x 6).
+const P: usize = 36;
+
+/// A 3x3 stride-1 convolution packed for Winograd F(4x4, 3x3).
+pub(crate) struct Wino43 {
+    cin: usize,
+    cout: usize,
+    /// The transformed weights, `[36][cout / NR][cin][NR]`.
+    w: Aligned<f32>,
+    bias: Vec<f32>,
+}
+
+/// The weight transform's G (6 x 3), interpolation points 0, 1, -1, 2, -2 and infinity.
+const G: [[f64; 3]; 6] = [
+    [1.0 / 4.0, 0.0, 0.0],
+    [-1.0 / 6.0, -1.0 / 6.0, -1.0 / 6.0],
+    [-1.0 / 6.0, 1.0 / 6.0, -1.0 / 6.0],
+    [1.0 / 24.0, 1.0 / 12.0, 1.0 / 6.0],
+    [1.0 / 24.0, -1.0 / 12.0, 1.0 / 6.0],
+    [0.0, 0.0, 1.0],
+];
+
+/// The transformed 3x3 kernel `U = G g G^T`, row-major 6 x 6.
+fn transform_kernel(g: &[f64; 9]) -> [f64; P] {
+    let mut t = [[0.0f64; 3]; 6];
+    for (i, ti) in t.iter_mut().enumerate() {
+        for (j, tij) in ti.iter_mut().enumerate() {
+            *tij = (0..3).map(|k| G[i][k] * g[k * 3 + j]).sum();
+        }
+    }
+    let mut u = [0.0f64; P];
+    for i in 0..6 {
+        for j in 0..6 {
+            u[i * 6 + j] = (0..3).map(|k| t[i][k] * G[j][k]).sum();
+        }
+    }
+    u
+}
+
+impl Wino43 {
+    /// Packs `c` for Winograd, or `None` when it is not a 3x3 stride-1 convolution whose input
+    /// channels are a multiple of 8 and output channels a multiple of [`NR`].
+    pub(crate) fn new(c: &ConvWeights) -> Option<Wino43> {
+        let s = c.spec;
+        if s.k != 3 || s.stride != 1 || !s.cin.is_multiple_of(8) || !s.cout.is_multiple_of(NR) {
+            return None;
+        }
+        let (cin, cout) = (s.cin, s.cout);
+        let tiles = cout / NR;
+        let mut w = vec![0.0f32; P * cout * cin];
+        for o in 0..cout {
+            let (t, j) = (o / NR, o % NR);
+            for ci in 0..cin {
+                let mut g = [0.0f64; 9];
+                for (k, v) in g.iter_mut().enumerate() {
+                    *v = c.weight[(o * cin + ci) * 9 + k] as f64;
+                }
+                for (xi, v) in transform_kernel(&g).into_iter().enumerate() {
+                    w[((xi * tiles + t) * cin + ci) * NR + j] = v as f32;
+                }
+            }
+        }
+        Some(Wino43 {
+            cin,
+            cout,
+            w: Aligned::new(&w),
+            bias: c.bias.clone(),
+        })
+    }
+
+    /// Whether this packing can run on `x` (its channels, and a height and width that are
+    /// multiples of 4).
+    pub(crate) fn fits(&self, x: &Act) -> bool {
+        x.c == self.cin && x.h.is_multiple_of(4) && x.w.is_multiple_of(4)
+    }
+}
+
+/// `B^T` applied to six vectors (a column or a row of the tile), in place.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn bt6(d: [std::arch::x86_64::__m256; 6]) -> [std::arch::x86_64::__m256; 6] {
+    use std::arch::x86_64::*;
+    let four = _mm256_set1_ps(4.0);
+    let five = _mm256_set1_ps(5.0);
+    let two = _mm256_set1_ps(2.0);
+    let t0 = _mm256_fnmadd_ps(four, d[2], d[4]); // d4 - 4 d2
+    let t1 = _mm256_fnmadd_ps(four, d[1], d[3]); // d3 - 4 d1
+    let t2 = _mm256_sub_ps(d[4], d[2]); // d4 - d2
+    let t3 = _mm256_mul_ps(two, _mm256_sub_ps(d[3], d[1])); // 2 (d3 - d1)
+    [
+        _mm256_fmadd_ps(four, d[0], _mm256_fnmadd_ps(five, d[2], d[4])),
+        _mm256_add_ps(t0, t1),
+        _mm256_sub_ps(t0, t1),
+        _mm256_add_ps(t2, t3),
+        _mm256_sub_ps(t2, t3),
+        _mm256_fmadd_ps(four, d[1], _mm256_fnmadd_ps(five, d[3], d[5])),
+    ]
+}
+
+/// `A^T` applied to six vectors: four results.
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn at6(m: [std::arch::x86_64::__m256; 6]) -> [std::arch::x86_64::__m256; 4] {
+    use std::arch::x86_64::*;
+    let a = _mm256_add_ps(m[1], m[2]);
+    let b = _mm256_sub_ps(m[1], m[2]);
+    let c = _mm256_add_ps(m[3], m[4]);
+    let d = _mm256_sub_ps(m[3], m[4]);
+    [
+        _mm256_add_ps(_mm256_add_ps(m[0], a), c),
+        _mm256_fmadd_ps(_mm256_set1_ps(2.0), d, b),
+        _mm256_fmadd_ps(_mm256_set1_ps(4.0), c, a),
+        _mm256_add_ps(_mm256_fmadd_ps(_mm256_set1_ps(8.0), d, b), m[5]),
+    ]
+}
+
+/// The input transform of one tile for 8 channels: `d` the 6 x 6 patch's pointers to 8 f32 values
+/// each (row-major, null for a pixel in the padding), `v` the 36 outputs' pointers (position `xi`
+/// at `v + xi * stride`).
+#[target_feature(enable = "avx2,fma")]
+unsafe fn input_tile(d: &[*const f32; P], v: *mut f32, stride: usize) {
+    use std::arch::x86_64::*;
+    let mut x = [_mm256_setzero_ps(); P];
+    for (xi, p) in x.iter_mut().zip(d) {
+        if !p.is_null() {
+            *xi = _mm256_loadu_ps(*p);
+        }
+    }
+    // W = B^T d: the columns' combinations of rows.
+    let mut w = [_mm256_setzero_ps(); P];
+    for j in 0..6 {
+        let col = bt6([x[j], x[6 + j], x[12 + j], x[18 + j], x[24 + j], x[30 + j]]);
+        for (i, c) in col.into_iter().enumerate() {
+            w[i * 6 + j] = c;
+        }
+    }
+    // V = W B: the same combinations of each row's columns.
+    for i in 0..6 {
+        let row = bt6([
+            w[i * 6],
+            w[i * 6 + 1],
+            w[i * 6 + 2],
+            w[i * 6 + 3],
+            w[i * 6 + 4],
+            w[i * 6 + 5],
+        ]);
+        for (j, r) in row.into_iter().enumerate() {
+            _mm256_storeu_ps(v.add((i * 6 + j) * stride), r);
+        }
+    }
+}
+
+/// The output transform of one tile for 8 channels: `m` the 36 products' pointers (position `xi`
+/// at `m + xi * stride`), plus `bias`, plus the residual (if `res[k]` is not null), ReLU if
+/// `relu`, stored to the 4 x 4 outputs `out[k]` (row-major).
+#[target_feature(enable = "avx2,fma")]
+unsafe fn output_tile(
+    m: *const f32,
+    stride: usize,
+    bias: *const f32,
+    out: &[*mut f32; 16],
+    res: &[*const f32; 16],
+    relu: bool,
+) {
+    use std::arch::x86_64::*;
+    // Z = A^T m: the columns' combinations of rows, 4 x 6.
+    let mut z = [_mm256_setzero_ps(); 24];
+    for j in 0..6 {
+        let ld = |i: usize| _mm256_loadu_ps(m.add((i * 6 + j) * stride));
+        let col = at6([ld(0), ld(1), ld(2), ld(3), ld(4), ld(5)]);
+        for (i, c) in col.into_iter().enumerate() {
+            z[i * 6 + j] = c;
+        }
+    }
+    let b = _mm256_loadu_ps(bias);
+    let zero = _mm256_setzero_ps();
+    for i in 0..4 {
+        let row = at6([
+            z[i * 6],
+            z[i * 6 + 1],
+            z[i * 6 + 2],
+            z[i * 6 + 3],
+            z[i * 6 + 4],
+            z[i * 6 + 5],
+        ]);
+        for (j, mut v) in row.into_iter().enumerate() {
+            let k = i * 4 + j;
+            v = _mm256_add_ps(v, b);
+            if !res[k].is_null() {
+                v = _mm256_add_ps(v, _mm256_loadu_ps(res[k]));
+            }
+            if relu {
+                v = _mm256_max_ps(v, zero);
+            }
+            _mm256_storeu_ps(out[k], v);
+        }
+    }
+}
+
+/// A raw output pointer that tasks writing disjoint parts of one buffer share.
+#[derive(Clone, Copy)]
+struct OutPtr(*mut f32);
+// SAFETY: every task writes only its own rows and channels of the buffer (see `conv`).
+unsafe impl Send for OutPtr {}
+unsafe impl Sync for OutPtr {}
+
+impl OutPtr {
+    /// The pointer `i` values on (a method, so that closures capture the whole `OutPtr`).
+    ///
+    /// # Safety
+    /// `i` must lie within the buffer's capacity.
+    unsafe fn at(self, i: usize) -> *mut f32 {
+        // SAFETY: the caller's.
+        unsafe { self.0.add(i) }
+    }
+}
+
+/// Tiles per chunk for `cin` input channels: one position's transformed inputs of a chunk take
+/// about 96 KB, a multiple of MR, at most 120 tiles.
+fn chunk_tiles(cin: usize) -> usize {
+    ((96 * 1024) / (4 * cin) / MR).clamp(1, 120 / MR) * MR
+}
+
+/// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (`n` images, for which
+/// [`Wino43::fits`] holds) by `wp`; output channel-last f32. First every tile's input transform,
+/// in chunks of tiles; then one task per chunk and NR output channels runs the 36 GEMMs of that
+/// chunk (each position's weights, read once, serve every tile of the chunk) and its output
+/// transforms.
+pub(crate) fn conv(x: &Act, n: usize, wp: &Wino43, res: Option<&Act>, relu: bool) -> Act {
+    let (h, w, cin, cout) = (x.h, x.w, wp.cin, wp.cout);
+    let (th, tw) = (h / 4, w / 4);
+    let ntiles = cout / NR;
+    let tiles = n * th * tw;
+    let per = chunk_tiles(cin);
+    let chunks = tiles.div_ceil(per);
+    // The transformed inputs, chunk by chunk, each [36][its tiles][cin]; every value is written by
+    // the input transforms before a GEMM reads it.
+    let vlen = P * tiles * cin;
+    let mut v: Vec<f32> = Vec::with_capacity(vlen);
+    v.spare_capacity_mut()[..vlen]
+        .par_chunks_mut(P * per * cin)
+        .enumerate()
+        .for_each(|(c, vc)| {
+            let r0 = c * per;
+            let rows = (tiles - r0).min(per);
+            let vc = vc.as_mut_ptr().cast::<f32>();
+            for r in 0..rows {
+                let tile = r0 + r;
+                let (img, rem) = (tile / (th * tw), tile % (th * tw));
+                let (ty, tx) = (rem / tw, rem % tw);
+                let mut d = [std::ptr::null::<f32>(); P];
+                for (k, p) in d.iter_mut().enumerate() {
+                    let iy = (4 * ty + k / 6) as isize - 1;
+                    let ix = (4 * tx + k % 6) as isize - 1;
+                    if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
+                        let px = (img * h + iy as usize) * w + ix as usize;
+                        *p = x.data[px * cin..].as_ptr();
+                    }
+                }
+                for cb in 0..cin / 8 {
+                    let mut dc = d;
+                    for p in dc.iter_mut().filter(|p| !p.is_null()) {
+                        // SAFETY: the pixel's cin values lie in `x`, cb * 8 + 8 <= cin.
+                        *p = unsafe { p.add(cb * 8) };
+                    }
+                    // SAFETY: Wino43 is only used by Fp32Net, built only when the CPU has avx2
+                    // and fma; the 36 reads of 8 values lie within `x`, the 36 writes of 8
+                    // within this chunk of `v` (position stride rows * cin).
+                    unsafe { input_tile(&dc, vc.add(r * cin + cb * 8), rows * cin) };
+                }
+            }
+        });
+    // SAFETY: the chunks above wrote all `vlen` values.
+    unsafe { v.set_len(vlen) };
+    let len = n * h * w * cout;
+    // Not zeroed: every value is written by an output tile below (the tiles cover the image, h
+    // and w being multiples of 4), before `set_len` at the end.
+    let mut out: Vec<f32> = Vec::with_capacity(len);
+    let base = OutPtr(out.as_mut_ptr());
+    let zeros = [0.0f32; NR];
+    (0..chunks * ntiles).into_par_iter().for_each(|task| {
+        let (c, t) = (task / ntiles, task % ntiles);
+        let r0 = c * per;
+        let rows = (tiles - r0).min(per);
+        let vc = &v[P * r0 * cin..][..P * rows * cin];
+        // The chunk's 36 products for these NR channels, [36][rows][NR]; every value is written
+        // by a kernel before an output tile reads it.
+        with_scratch(P * rows * NR, |prod: &mut [f32]| {
+            for xi in 0..P {
+                let wt = &wp.w[(xi * ntiles + t) * cin * NR..][..cin * NR];
+                for b in (0..rows).step_by(MR) {
+                    // SAFETY: as for the direct path's kernel (fast32::conv): it reads rows
+                    // b..b+MR of position xi's inputs (clamped to `rows`), one weight tile and NR
+                    // zero biases, and writes min(MR, rows - b) rows of NR values to `prod`.
+                    unsafe {
+                        kernel(
+                            cin,
+                            vc.as_ptr().add((xi * rows + b) * cin),
+                            cin,
+                            wt.as_ptr(),
+                            zeros.as_ptr(),
+                            prod.as_mut_ptr().add((xi * rows + b) * NR),
+                            NR,
+                            (rows - b).min(MR),
+                            std::ptr::null(),
+                            false,
+                        );
+                    }
+                }
+            }
+            for r in 0..rows {
+                let tile = r0 + r;
+                let (img, rem) = (tile / (th * tw), tile % (th * tw));
+                let (ty, tx) = (rem / tw, rem % tw);
+                // The tile's 16 output pixels' offsets in the output (and the residual).
+                let at: [usize; 16] = std::array::from_fn(|k| {
+                    ((img * h + 4 * ty + k / 4) * w + 4 * tx + k % 4) * cout
+                });
+                for half in 0..NR / 8 {
+                    let c0 = t * NR + half * 8;
+                    // SAFETY: avx2 and fma as above; 36 reads of 8 values within `prod`
+                    // (position stride rows * NR), 8 biases, and the tile's 16 output (and
+                    // residual) pixels' 8 channels c0..c0 + 8, inside `out`'s capacity (and
+                    // `res`, laid out as the output). No other task writes these values: tasks
+                    // differ in their tiles or their channels.
+                    unsafe {
+                        let outp = at.map(|o| base.at(o + c0));
+                        let resp = at
+                            .map(|o| res.map_or(std::ptr::null(), |x| x.data.as_ptr().add(o + c0)));
+                        output_tile(
+                            prod.as_ptr().add(r * NR + half * 8),
+                            rows * NR,
+                            wp.bias.as_ptr().add(c0),
+                            &outp,
+                            &resp,
+                            relu,
+                        )
+                    };
+                }
+            }
+        })
+    });
+    // SAFETY: the tasks above wrote all `len` values (see the comment at `out`).
+    unsafe { out.set_len(len) };
+    Act {
+        h,
+        w,
+        c: cout,
+        data: out,
+    }
+}
