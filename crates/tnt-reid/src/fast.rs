@@ -437,6 +437,31 @@ impl<T> std::ops::Deref for Aligned<T> {
     }
 }
 
+/// A raw output pointer that tasks writing disjoint parts of one buffer share.
+#[derive(Clone, Copy)]
+pub(crate) struct OutPtr(pub(crate) *mut f32);
+// SAFETY: every task writes only its own rows and channels of the buffer (see `wino43::conv`).
+unsafe impl Send for OutPtr {}
+unsafe impl Sync for OutPtr {}
+
+impl OutPtr {
+    /// The pointer `i` values on (a method, so that closures capture the whole `OutPtr`).
+    ///
+    /// # Safety
+    /// `i` must lie within the buffer's capacity.
+    pub(crate) unsafe fn at(self, i: usize) -> *mut f32 {
+        // SAFETY: the caller's.
+        unsafe { self.0.add(i) }
+    }
+}
+
+/// Tiles per chunk of a Winograd convolution whose transformed input takes `bytes` per tile and
+/// position: one position's inputs of a chunk take about 96 KB; a multiple of `mr`, at most 120
+/// tiles.
+pub(crate) fn chunk_tiles(bytes: usize, mr: usize) -> usize {
+    ((96 * 1024) / bytes / mr).clamp(1, 120 / mr) * mr
+}
+
 /// Whether this CPU has AVX2 and FMA (what the i16 and fp32 networks need).
 pub(crate) fn avx2_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")

@@ -10,14 +10,12 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{with_scratch, Act, Aligned};
+use crate::fast::{chunk_tiles, with_scratch, Act, Aligned, OutPtr};
 use crate::fast16::{kernel, weight_scale, A_MAX, MR, NR};
 use crate::weights::ConvWeights;
 
 /// The largest magnitude of a transformed activation: each is a +-1 sum of at most 4 inputs.
 const V_MAX: f32 = 4.0 * A_MAX;
-/// Bytes of transformed input per parallel chunk (about: a chunk holds whole rows of tiles).
-const CHUNK_BYTES: usize = 256 * 1024;
 
 /// A 3x3 stride-1 convolution packed for Winograd F(2x2, 3x3).
 pub(crate) struct Wino {
@@ -205,7 +203,10 @@ unsafe fn output_tile(
 
 /// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (`n` images, for which
 /// [`Wino::fits`] holds) by `wp`, given its quantised values `xq` (i16 bits, channel-last, in
-/// `x`'s layout) and each image's scale `iscale`; output channel-last f32.
+/// `x`'s layout) and each image's scale `iscale`; output channel-last f32. First every tile's
+/// input transform, in chunks of tiles; then one task per chunk and NR output channels runs the 16
+/// GEMMs of that chunk (each position's weights, read once, serve every tile of the chunk) and its
+/// output transforms.
 pub(crate) fn conv(
     x: &Act,
     n: usize,
@@ -219,118 +220,116 @@ pub(crate) fn conv(
     let (th, tw) = (h / 2, w / 2);
     let cpairs = cin / 2;
     let ntiles = cout / NR;
-    let zeros = [0.0f32; NR];
-    // Chunks of whole tile rows, about CHUNK_BYTES of transformed input each; tile row g (over
-    // all images) makes output rows 2g and 2g + 1.
-    let rows_per_chunk = (CHUNK_BYTES / (64 * cpairs * tw)).max(1);
-    let tile_rows = n * th;
-    let len = n * h * w * cout;
-    // The output is not zeroed first: every value is written by an output tile below (the tiles
-    // cover the image, h and w being even), before `set_len` at the end.
-    let mut out: Vec<f32> = Vec::with_capacity(len);
-    out.spare_capacity_mut()[..len]
-        .par_chunks_mut(rows_per_chunk * 2 * w * cout)
+    let tiles = n * th * tw;
+    let per = chunk_tiles(4 * cpairs, MR);
+    let chunks = tiles.div_ceil(per);
+    // The transformed inputs, chunk by chunk, each [16][its tiles][cpairs]; every word is written
+    // by the input transforms before a GEMM reads it.
+    let vlen = 16 * tiles * cpairs;
+    let mut v: Vec<u32> = Vec::with_capacity(vlen);
+    v.spare_capacity_mut()[..vlen]
+        .par_chunks_mut(16 * per * cpairs)
         .enumerate()
-        .for_each(|(ci, out_chunk)| {
-            let g0 = ci * rows_per_chunk;
-            let g1 = (g0 + rows_per_chunk).min(tile_rows);
-            let rows = (g1 - g0) * tw;
-            // The transformed inputs, [16][rows][cpairs]: every word is written below before
-            // the kernels read it.
-            with_scratch(16 * rows * cpairs, |v: &mut [u32]| {
-                let mut rs = vec![0.0f32; rows];
-                for (r, rsr) in rs.iter_mut().enumerate() {
-                    let g = g0 + r / tw;
-                    let (img, ty, tx) = (g / th, g % th, r % tw);
-                    *rsr = iscale[img];
-                    let mut d = [std::ptr::null::<u16>(); 16];
-                    for (k, p) in d.iter_mut().enumerate() {
-                        let iy = (2 * ty + k / 4) as isize - 1;
-                        let ix = (2 * tx + k % 4) as isize - 1;
-                        if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
-                            let px = (img * h + iy as usize) * w + ix as usize;
-                            *p = xq[px * cin..].as_ptr();
-                        }
-                    }
-                    for cb in 0..cin / 16 {
-                        let mut dc = d;
-                        for p in dc.iter_mut().filter(|p| !p.is_null()) {
-                            // SAFETY: the pixel's cin values lie in `xq`, cb * 16 + 16 <= cin.
-                            *p = unsafe { p.add(cb * 16) };
-                        }
-                        // SAFETY: Wino is only used by I16Net, built only when the CPU has avx2;
-                        // the 16 reads of 16 values lie within `xq`, the 16 writes of 8 words within
-                        // `v` (position stride rows * cpairs).
-                        unsafe {
-                            input_tile(&dc, v.as_mut_ptr().add(r * cpairs + cb * 8), rows * cpairs)
-                        };
+        .for_each(|(c, vc)| {
+            let r0 = c * per;
+            let rows = (tiles - r0).min(per);
+            let vc = vc.as_mut_ptr().cast::<u32>();
+            for r in 0..rows {
+                let (img, ty, tx) = tile_at(r0 + r, th, tw);
+                let mut d = [std::ptr::null::<u16>(); 16];
+                for (k, p) in d.iter_mut().enumerate() {
+                    let iy = (2 * ty + k / 4) as isize - 1;
+                    let ix = (2 * tx + k % 4) as isize - 1;
+                    if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
+                        let px = (img * h + iy as usize) * w + ix as usize;
+                        *p = xq[px * cin..].as_ptr();
                     }
                 }
-                // The 16 products of MR tiles and NR channels, [16][MR][NR]: made and used at once,
-                // so they stay in the L1 cache.
-                let mut prod = [0.0f32; 16 * MR * NR];
-                let base = out_chunk.as_mut_ptr().cast::<f32>();
-                for t in 0..ntiles {
-                    for r0 in (0..rows).step_by(MR) {
-                        let nr = (rows - r0).min(MR);
-                        for xi in 0..16 {
-                            // SAFETY: as for the direct path's kernel (fast16::conv): it reads rows
-                            // r0..r0+MR of position xi's `v` (clamped to `rows`), one weight tile,
-                            // the row scales of the rows it stores and NR channel scales and zero
-                            // biases, and writes `nr` rows of NR values to `prod`.
-                            unsafe {
-                                kernel(
-                                    cpairs,
-                                    v.as_ptr().add((xi * rows + r0) * cpairs),
-                                    cpairs,
-                                    wp.w.as_ptr().add((xi * ntiles + t) * cpairs * NR),
-                                    rs.as_ptr().add(r0),
-                                    wp.scale.as_ptr().add(xi * cout + t * NR),
-                                    zeros.as_ptr(),
-                                    prod.as_mut_ptr().add(xi * MR * NR),
-                                    NR,
-                                    nr,
-                                    std::ptr::null(),
-                                    false,
-                                );
-                            }
-                        }
-                        for r in r0..r0 + nr {
-                            let g = g0 + r / tw;
-                            let tx = r % tw;
-                            // The tile's output pixels, relative to the chunk and to the output.
-                            let local =
-                                [0, 1, w, w + 1].map(|o| ((2 * (g - g0)) * w + 2 * tx + o) * cout);
-                            let global = (2 * g0) * w * cout;
-                            for half in 0..NR / 8 {
-                                let c0 = t * NR + half * 8;
-                                // SAFETY: avx2 as above; 16 reads of 8 values within `prod`
-                                // (position stride MR * NR), 8 biases, and the tile's 4 output (and
-                                // residual) pixels' 8 channels, inside the chunk (it holds whole tile
-                                // rows) and inside `res` (laid out as the output).
-                                unsafe {
-                                    let outp = local.map(|l| base.add(l + c0));
-                                    let resp = local.map(|l| {
-                                        res.map_or(std::ptr::null(), |x| {
-                                            x.data.as_ptr().add(global + l + c0)
-                                        })
-                                    });
-                                    output_tile(
-                                        prod.as_ptr().add((r - r0) * NR + half * 8),
-                                        MR * NR,
-                                        wp.bias.as_ptr().add(c0),
-                                        outp,
-                                        resp,
-                                        relu,
-                                    )
-                                };
-                            }
-                        }
+                for cb in 0..cin / 16 {
+                    let mut dc = d;
+                    for p in dc.iter_mut().filter(|p| !p.is_null()) {
+                        // SAFETY: the pixel's cin values lie in `xq`, cb * 16 + 16 <= cin.
+                        *p = unsafe { p.add(cb * 16) };
                     }
+                    // SAFETY: Wino is only used by I16Net, built only when the CPU has avx2; the
+                    // 16 reads of 16 values lie within `xq`, the 16 writes of 8 words within this
+                    // chunk of `v` (position stride rows * cpairs).
+                    unsafe { input_tile(&dc, vc.add(r * cpairs + cb * 8), rows * cpairs) };
                 }
-            })
+            }
         });
-    // SAFETY: the chunks above wrote all `len` values (see the comment at `out`).
+    // SAFETY: the chunks above wrote all `vlen` words.
+    unsafe { v.set_len(vlen) };
+    let len = n * h * w * cout;
+    // Not zeroed: every value is written by an output tile below (the tiles cover the image, h
+    // and w being even), before `set_len` at the end.
+    let mut out: Vec<f32> = Vec::with_capacity(len);
+    let base = OutPtr(out.as_mut_ptr());
+    let zeros = [0.0f32; NR];
+    (0..chunks * ntiles).into_par_iter().for_each(|task| {
+        let (c, t) = (task / ntiles, task % ntiles);
+        let r0 = c * per;
+        let rows = (tiles - r0).min(per);
+        let vc = &v[16 * r0 * cpairs..][..16 * rows * cpairs];
+        // Each tile's activation scale: its image's.
+        let rs: Vec<f32> = (r0..r0 + rows).map(|r| iscale[r / (th * tw)]).collect();
+        // The chunk's 16 products for these NR channels, [16][rows][NR]; every value is written
+        // by a kernel before an output tile reads it.
+        with_scratch(16 * rows * NR, |prod: &mut [f32]| {
+            for xi in 0..16 {
+                let wt = &wp.w[(xi * ntiles + t) * cpairs * NR..][..cpairs * NR];
+                for b in (0..rows).step_by(MR) {
+                    // SAFETY: as for the direct path's kernel (fast16::conv): it reads rows b..b+MR
+                    // of position xi's inputs (clamped to `rows`), one weight tile, the row scales
+                    // of the rows it stores and NR channel scales and zero biases, and writes
+                    // min(MR, rows - b) rows of NR values to `prod`.
+                    unsafe {
+                        kernel(
+                            cpairs,
+                            vc.as_ptr().add((xi * rows + b) * cpairs),
+                            cpairs,
+                            wt.as_ptr(),
+                            rs.as_ptr().add(b),
+                            wp.scale.as_ptr().add(xi * cout + t * NR),
+                            zeros.as_ptr(),
+                            prod.as_mut_ptr().add((xi * rows + b) * NR),
+                            NR,
+                            (rows - b).min(MR),
+                            std::ptr::null(),
+                            false,
+                        );
+                    }
+                }
+            }
+            for r in 0..rows {
+                let (img, ty, tx) = tile_at(r0 + r, th, tw);
+                // The tile's 4 output pixels' offsets in the output (and the residual).
+                let at = [0, 1, w, w + 1].map(|o| ((img * h + 2 * ty) * w + 2 * tx + o) * cout);
+                for half in 0..NR / 8 {
+                    let c0 = t * NR + half * 8;
+                    // SAFETY: avx2 as above; 16 reads of 8 values within `prod` (position stride
+                    // rows * NR), 8 biases, and the tile's 4 output (and residual) pixels'
+                    // channels c0..c0 + 8, inside `out`'s capacity (and `res`, laid out as the
+                    // output). No other task writes these values: tasks differ in their tiles or
+                    // their channels.
+                    unsafe {
+                        let outp = at.map(|o| base.at(o + c0));
+                        let resp = at
+                            .map(|o| res.map_or(std::ptr::null(), |x| x.data.as_ptr().add(o + c0)));
+                        output_tile(
+                            prod.as_ptr().add(r * NR + half * 8),
+                            rows * NR,
+                            wp.bias.as_ptr().add(c0),
+                            outp,
+                            resp,
+                            relu,
+                        )
+                    };
+                }
+            }
+        })
+    });
+    // SAFETY: the tasks above wrote all `len` values (see the comment at `out`).
     unsafe { out.set_len(len) };
     Act {
         h,
@@ -338,4 +337,10 @@ pub(crate) fn conv(
         c: cout,
         data: out,
     }
+}
+
+/// The image, tile row and tile column of tile `t` (image-major, `th x tw` tiles per image).
+pub(crate) fn tile_at(t: usize, th: usize, tw: usize) -> (usize, usize, usize) {
+    let (img, rem) = (t / (th * tw), t % (th * tw));
+    (img, rem / tw, rem % tw)
 }

@@ -9,9 +9,10 @@
 
 use rayon::prelude::*;
 
-use crate::fast::{with_scratch, Act, Aligned};
+use crate::fast::{with_scratch, Act, Aligned, OutPtr};
 use crate::fast32::{kernel, MR, NR};
 use crate::weights::ConvWeights;
+use crate::wino::tile_at;
 
 /// Positions of a transformed tile (6 x 6).
 const P: usize = 36;
@@ -212,30 +213,6 @@ unsafe fn output_tile(
     }
 }
 
-/// A raw output pointer that tasks writing disjoint parts of one buffer share.
-#[derive(Clone, Copy)]
-struct OutPtr(*mut f32);
-// SAFETY: every task writes only its own rows and channels of the buffer (see `conv`).
-unsafe impl Send for OutPtr {}
-unsafe impl Sync for OutPtr {}
-
-impl OutPtr {
-    /// The pointer `i` values on (a method, so that closures capture the whole `OutPtr`).
-    ///
-    /// # Safety
-    /// `i` must lie within the buffer's capacity.
-    unsafe fn at(self, i: usize) -> *mut f32 {
-        // SAFETY: the caller's.
-        unsafe { self.0.add(i) }
-    }
-}
-
-/// Tiles per chunk for `cin` input channels: one position's transformed inputs of a chunk take
-/// about 96 KB, a multiple of MR, at most 120 tiles.
-fn chunk_tiles(cin: usize) -> usize {
-    ((96 * 1024) / (4 * cin) / MR).clamp(1, 120 / MR) * MR
-}
-
 /// Convolution (+bias, + `res` if given, then ReLU if `relu`) of `x` (`n` images, for which
 /// [`Wino43::fits`] holds) by `wp`; output channel-last f32. First every tile's input transform,
 /// in chunks of tiles; then one task per chunk and NR output channels runs the 36 GEMMs of that
@@ -246,7 +223,7 @@ pub(crate) fn conv(x: &Act, n: usize, wp: &Wino43, res: Option<&Act>, relu: bool
     let (th, tw) = (h / 4, w / 4);
     let ntiles = cout / NR;
     let tiles = n * th * tw;
-    let per = chunk_tiles(cin);
+    let per = crate::fast::chunk_tiles(4 * cin, MR);
     let chunks = tiles.div_ceil(per);
     // The transformed inputs, chunk by chunk, each [36][its tiles][cin]; every value is written by
     // the input transforms before a GEMM reads it.
@@ -260,9 +237,7 @@ pub(crate) fn conv(x: &Act, n: usize, wp: &Wino43, res: Option<&Act>, relu: bool
             let rows = (tiles - r0).min(per);
             let vc = vc.as_mut_ptr().cast::<f32>();
             for r in 0..rows {
-                let tile = r0 + r;
-                let (img, rem) = (tile / (th * tw), tile % (th * tw));
-                let (ty, tx) = (rem / tw, rem % tw);
+                let (img, ty, tx) = tile_at(r0 + r, th, tw);
                 let mut d = [std::ptr::null::<f32>(); P];
                 for (k, p) in d.iter_mut().enumerate() {
                     let iy = (4 * ty + k / 6) as isize - 1;
@@ -324,9 +299,7 @@ pub(crate) fn conv(x: &Act, n: usize, wp: &Wino43, res: Option<&Act>, relu: bool
                 }
             }
             for r in 0..rows {
-                let tile = r0 + r;
-                let (img, rem) = (tile / (th * tw), tile % (th * tw));
-                let (ty, tx) = (rem / tw, rem % tw);
+                let (img, ty, tx) = tile_at(r0 + r, th, tw);
                 // The tile's 16 output pixels' offsets in the output (and the residual).
                 let at: [usize; 16] = std::array::from_fn(|k| {
                     ((img * h + 4 * ty + k / 4) * w + 4 * tx + k % 4) * cout
