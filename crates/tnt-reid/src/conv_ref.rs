@@ -64,3 +64,60 @@ pub(crate) fn reference(
     }
     out
 }
+
+/// A convolution test case: random weights of `spec`, three `h x w` images of magnitudes 1, 30
+/// and 0.02 (each gets its own scale in the i16 network), and a random residual of the output's
+/// shape.
+pub(crate) fn case(h: usize, w: usize, spec: ConvSpec, seed: &mut u64) -> (ConvWeights, Act, Act) {
+    let n = 3;
+    let c = random_conv(spec, seed);
+    let cin = spec.cin;
+    let x = Act {
+        h,
+        w,
+        c: cin,
+        data: (0..n * h * w * cin)
+            .map(|i| [1.0, 30.0, 0.02][i / (h * w * cin)] * lcg(seed))
+            .collect(),
+    };
+    let (ho, wo) = out_size(&x, spec);
+    let res = Act {
+        h: ho,
+        w: wo,
+        c: spec.cout,
+        data: (0..n * ho * wo * spec.cout).map(|_| lcg(seed)).collect(),
+    };
+    (c, x, res)
+}
+
+/// Asserts that `conv(x, 3, res, relu)`, plain and with the residual and ReLU, has the output's
+/// shape and lies within `tol` times each image's largest output of the f64 reference; `what`
+/// names the case in a failure.
+pub(crate) fn assert_matches_reference(
+    c: &ConvWeights,
+    x: &Act,
+    res: &Act,
+    tol: f64,
+    what: &str,
+    conv: impl Fn(&Act, usize, Option<&Act>, bool) -> Act,
+) {
+    let n = 3;
+    let (ho, wo) = out_size(x, c.spec);
+    let cout = c.spec.cout;
+    for (res, relu) in [(None, false), (Some(res), true)] {
+        let want = reference(x, n, c, res, relu);
+        let got = conv(x, n, res, relu);
+        assert_eq!((got.h, got.w, got.c), (ho, wo, cout), "{what}");
+        let per = ho * wo * cout;
+        for img in 0..n {
+            let want = &want[img * per..(img + 1) * per];
+            let got = &got.data[img * per..(img + 1) * per];
+            let top = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let err = want
+                .iter()
+                .zip(got)
+                .fold(0.0f64, |m, (a, &b)| m.max((a - b as f64).abs()));
+            assert!(err <= tol * top, "{what} image {img}: error {err} of {top}");
+        }
+    }
+}

@@ -404,7 +404,7 @@ impl I16Net {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::conv_ref::{lcg, random_conv, reference};
+    use crate::conv_ref::{assert_matches_reference, case, lcg, random_conv};
     use crate::fast::maxpool3s2;
 
     #[test]
@@ -494,44 +494,26 @@ mod tests {
             return;
         }
         let mut seed = 11;
-        // Three images of different magnitudes (each gets its own scale); heights and widths
-        // whose tile counts do not fill the 6-row kernel; odd channels (the padded stem), a
-        // stride-2 and a 1x1 convolution take the direct path.
+        // Heights and widths whose tile counts do not fill the 6-row kernel, and one (64 x 32)
+        // whose tiles span several chunks; odd channels (the padded stem), a stride-2 and a 1x1
+        // convolution take the direct path.
         for (h, w, cin, cout, k, stride, wino) in [
             (6, 4, 16, 16, 3, 1, true),
             (10, 6, 32, 48, 3, 1, true),
             (2, 2, 64, 16, 3, 1, true),
+            (64, 32, 64, 16, 3, 1, true),
             (7, 5, 16, 16, 3, 1, false),
             (8, 6, 3, 16, 3, 1, false),
             (8, 6, 32, 32, 3, 2, false),
             (8, 6, 32, 16, 1, 2, false),
         ] {
-            let n = 3;
             let spec = ConvSpec {
                 cin,
                 cout,
                 k,
                 stride,
             };
-            let c = random_conv(spec, &mut seed);
-            let x = Act {
-                h,
-                w,
-                c: cin,
-                data: (0..n * h * w * cin)
-                    .map(|i| {
-                        let img = i / (h * w * cin);
-                        [1.0, 30.0, 0.02][img] * lcg(&mut seed)
-                    })
-                    .collect(),
-            };
-            let (ho, wo) = out_size(&x, spec);
-            let res = Act {
-                h: ho,
-                w: wo,
-                c: cout,
-                data: (0..n * ho * wo * cout).map(|_| lcg(&mut seed)).collect(),
-            };
+            let (c, x, res) = case(h, w, spec, &mut seed);
             let p = Packed::new(&c);
             assert_eq!(
                 p.wino.as_ref().is_some_and(|wp| wp.fits(&x)),
@@ -540,28 +522,11 @@ mod tests {
             );
             let mut direct = Packed::new(&c);
             direct.wino = None;
-            for (res, relu) in [(None, false), (Some(&res), true)] {
-                let want = reference(&x, n, &c, res, relu);
-                for net in [&p, &direct] {
-                    let got = conv(&x, n, net, res, relu);
-                    assert_eq!((got.h, got.w, got.c), (ho, wo, cout));
-                    // Errors per image, against that image's largest output.
-                    let per = ho * wo * cout;
-                    for img in 0..n {
-                        let want = &want[img * per..(img + 1) * per];
-                        let got = &got.data[img * per..(img + 1) * per];
-                        let top = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                        let err = want
-                            .iter()
-                            .zip(got)
-                            .fold(0.0f64, |m, (a, &b)| m.max((a - b as f64).abs()));
-                        assert!(
-                            err <= 2e-3 * top,
-                            "{spec:?} image {img} wino {}: error {err} of {top}",
-                            net.wino.is_some()
-                        );
-                    }
-                }
+            for net in [&p, &direct] {
+                let what = format!("{spec:?} {h}x{w} wino {}", net.wino.is_some());
+                assert_matches_reference(&c, &x, &res, 2e-3, &what, |x, n, res, relu| {
+                    conv(x, n, net, res, relu)
+                });
             }
         }
     }

@@ -194,7 +194,7 @@ impl Fp32Net {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::conv_ref::{lcg, random_conv, reference};
+    use crate::conv_ref::{assert_matches_reference, case};
 
     #[test]
     fn winograd_and_direct_convolutions_match_an_f64_reference() {
@@ -202,11 +202,11 @@ mod tests {
             return;
         }
         let mut seed = 17;
-        // Three images of different magnitudes; tile counts that do not fill the 6-row kernel
-        // or a chunk (20 x 12 at 16 channels: 15 tiles per image), a chunk boundary inside an
-        // image (64 x 32 at 512 channels: 128 tiles per image, 48 per chunk), 4 x 4 (one tile),
-        // and sizes that take the direct path: a height that is not a multiple of 4, input
-        // channels that are not a multiple of 8, a stride-2 and a 1x1 convolution.
+        // Tile counts that do not fill the 6-row kernel or a chunk (20 x 12 at 16 channels: 15
+        // tiles per image), a chunk boundary inside an image (64 x 32 at 512 channels: 128 tiles
+        // per image, 48 per chunk), 4 x 4 (one tile), and sizes that take the direct path: a
+        // height that is not a multiple of 4, input channels that are not a multiple of 8, a
+        // stride-2 and a 1x1 convolution.
         for (h, w, cin, cout, k, stride, wino) in [
             (4, 4, 8, 16, 3, 1, true),
             (20, 12, 16, 32, 3, 1, true),
@@ -217,29 +217,13 @@ mod tests {
             (8, 6, 32, 32, 3, 2, false),
             (8, 6, 32, 16, 1, 2, false),
         ] {
-            let n = 3;
             let spec = ConvSpec {
                 cin,
                 cout,
                 k,
                 stride,
             };
-            let c = random_conv(spec, &mut seed);
-            let x = Act {
-                h,
-                w,
-                c: cin,
-                data: (0..n * h * w * cin)
-                    .map(|i| [1.0, 30.0, 0.02][i / (h * w * cin)] * lcg(&mut seed))
-                    .collect(),
-            };
-            let (ho, wo) = out_size(&x, spec);
-            let res = Act {
-                h: ho,
-                w: wo,
-                c: cout,
-                data: (0..n * ho * wo * cout).map(|_| lcg(&mut seed)).collect(),
-            };
+            let (c, x, res) = case(h, w, spec, &mut seed);
             let p = Packed::new(&c);
             assert_eq!(
                 p.wino.as_ref().is_some_and(|wp| wp.fits(&x)),
@@ -248,30 +232,14 @@ mod tests {
             );
             let mut direct = Packed::new(&c);
             direct.wino = None;
-            for (res, relu) in [(None, false), (Some(&res), true)] {
-                let want = reference(&x, n, &c, res, relu);
-                for net in [&p, &direct] {
-                    let got = conv(&x, n, net, res, relu);
-                    assert_eq!((got.h, got.w, got.c), (ho, wo, cout));
-                    // Errors per image, against that image's largest output: fp32 rounding,
-                    // which F(4x4, 3x3)'s transforms (factors up to 8 and 1/24) amplify.
-                    let tol = if net.wino.is_some() { 5e-5 } else { 1e-5 };
-                    let per = ho * wo * cout;
-                    for img in 0..n {
-                        let want = &want[img * per..(img + 1) * per];
-                        let got = &got.data[img * per..(img + 1) * per];
-                        let top = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                        let err = want
-                            .iter()
-                            .zip(got)
-                            .fold(0.0f64, |m, (a, &b)| m.max((a - b as f64).abs()));
-                        assert!(
-                            err <= tol * top,
-                            "{spec:?} {h}x{w} image {img} wino {}: error {err} of {top}",
-                            net.wino.is_some()
-                        );
-                    }
-                }
+            for net in [&p, &direct] {
+                // fp32 rounding, which F(4x4, 3x3)'s transforms (factors up to 8 and 1/24)
+                // amplify.
+                let tol = if net.wino.is_some() { 5e-5 } else { 1e-5 };
+                let what = format!("{spec:?} {h}x{w} wino {}", net.wino.is_some());
+                assert_matches_reference(&c, &x, &res, tol, &what, |x, n, res, relu| {
+                    conv(x, n, net, res, relu)
+                });
             }
         }
     }

@@ -36,18 +36,16 @@ const G: [[f64; 3]; 4] = [
     [0.0, 0.0, 1.0],
 ];
 
-/// The transformed 3x3 kernel `U = G g G^T`, row-major 4 x 4.
-fn transform_kernel(g: &[f64; 9]) -> [f64; 16] {
-    let mut t = [[0.0f64; 3]; 4];
-    for (i, ti) in t.iter_mut().enumerate() {
-        for (j, tij) in ti.iter_mut().enumerate() {
-            *tij = (0..3).map(|k| G[i][k] * g[k * 3 + j]).sum();
-        }
-    }
-    let mut u = [0.0f64; 16];
-    for i in 0..4 {
-        for j in 0..4 {
-            u[i * 4 + j] = (0..3).map(|k| t[i][k] * G[j][k]).sum();
+/// The transformed 3x3 kernel `U = G g G^T` for a transform `G` of `S` rows, row-major `S x S`.
+pub(crate) fn transform_kernel<const S: usize>(g: &[f64; 9], gm: &[[f64; 3]; S]) -> Vec<f64> {
+    let t: Vec<[f64; 3]> = gm
+        .iter()
+        .map(|gi| std::array::from_fn(|j| (0..3).map(|k| gi[k] * g[k * 3 + j]).sum()))
+        .collect();
+    let mut u = vec![0.0f64; S * S];
+    for i in 0..S {
+        for j in 0..S {
+            u[i * S + j] = (0..3).map(|k| t[i][k] * gm[j][k]).sum();
         }
     }
     u
@@ -70,7 +68,7 @@ impl Wino {
                 for (t, v) in g.iter_mut().enumerate() {
                     *v = c.weight[(o * cin + ci) * 9 + t] as f64;
                 }
-                for (xi, v) in transform_kernel(&g).into_iter().enumerate() {
+                for (xi, v) in transform_kernel(&g, &G).into_iter().enumerate() {
                     u[(xi * cout + o) * cin + ci] = v;
                 }
             }
@@ -223,43 +221,13 @@ pub(crate) fn conv(
     let tiles = n * th * tw;
     let per = chunk_tiles(4 * cpairs, MR);
     let chunks = tiles.div_ceil(per);
-    // The transformed inputs, chunk by chunk, each [16][its tiles][cpairs]; every word is written
-    // by the input transforms before a GEMM reads it.
-    let vlen = 16 * tiles * cpairs;
-    let mut v: Vec<u32> = Vec::with_capacity(vlen);
-    v.spare_capacity_mut()[..vlen]
-        .par_chunks_mut(16 * per * cpairs)
-        .enumerate()
-        .for_each(|(c, vc)| {
-            let r0 = c * per;
-            let rows = (tiles - r0).min(per);
-            let vc = vc.as_mut_ptr().cast::<u32>();
-            for r in 0..rows {
-                let (img, ty, tx) = tile_at(r0 + r, th, tw);
-                let mut d = [std::ptr::null::<u16>(); 16];
-                for (k, p) in d.iter_mut().enumerate() {
-                    let iy = (2 * ty + k / 4) as isize - 1;
-                    let ix = (2 * tx + k % 4) as isize - 1;
-                    if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
-                        let px = (img * h + iy as usize) * w + ix as usize;
-                        *p = xq[px * cin..].as_ptr();
-                    }
-                }
-                for cb in 0..cin / 16 {
-                    let mut dc = d;
-                    for p in dc.iter_mut().filter(|p| !p.is_null()) {
-                        // SAFETY: the pixel's cin values lie in `xq`, cb * 16 + 16 <= cin.
-                        *p = unsafe { p.add(cb * 16) };
-                    }
-                    // SAFETY: Wino is only used by I16Net, built only when the CPU has avx2; the
-                    // 16 reads of 16 values lie within `xq`, the 16 writes of 8 words within this
-                    // chunk of `v` (position stride rows * cpairs).
-                    unsafe { input_tile(&dc, vc.add(r * cpairs + cb * 8), rows * cpairs) };
-                }
-            }
+    // The transformed inputs, [16][its tiles][cpairs] per chunk.
+    let v =
+        transform_inputs::<u16, u32, 16>(xq, (h, w, cin), n, 2, per, (16, 8), |d, dst, stride| {
+            // SAFETY: Wino is only used by I16Net, built only when the CPU has avx2; the 16 reads of
+            // 16 values and the 16 writes of 8 words are the ones transform_inputs vouches for.
+            unsafe { input_tile(d, dst, stride) }
         });
-    // SAFETY: the chunks above wrote all `vlen` words.
-    unsafe { v.set_len(vlen) };
     let len = n * h * w * cout;
     // Not zeroed: every value is written by an output tile below (the tiles cover the image, h
     // and w being even), before `set_len` at the end.
@@ -337,6 +305,65 @@ pub(crate) fn conv(
         c: cout,
         data: out,
     }
+}
+
+/// The input transforms of every tile of `n` images (`h x w`, `c` channel-last values per pixel
+/// in `x`) for outputs in `m x m` tiles, chunk by chunk (`per` tiles each), each chunk laid out
+/// `[N][its tiles][c / block * units]`. For each tile and each block of `block` input values,
+/// `transform(d, dst, stride)` gets the `s x s` patch's pointers (s = m + 2, N = s * s, row-major,
+/// one pixel of padding, null for a pixel in it) moved to that block, and must write `units`
+/// values at `dst + xi * stride` for every position `xi`. Every value of the result is written
+/// that way.
+pub(crate) fn transform_inputs<T: Sync, U: Send, const N: usize>(
+    x: &[T],
+    (h, w, c): (usize, usize, usize),
+    n: usize,
+    m: usize,
+    per: usize,
+    (block, units): (usize, usize),
+    transform: impl Fn(&[*const T; N], *mut U, usize) + Sync,
+) -> Vec<U> {
+    let s = m + 2;
+    assert_eq!(s * s, N, "an {m} x {m} tile needs a {s} x {s} patch");
+    assert!(c.is_multiple_of(block) && h.is_multiple_of(m) && w.is_multiple_of(m));
+    let (th, tw) = (h / m, w / m);
+    let tiles = n * th * tw;
+    let row = c / block * units;
+    let len = N * tiles * row;
+    let mut v: Vec<U> = Vec::with_capacity(len);
+    v.spare_capacity_mut()[..len]
+        .par_chunks_mut(N * per * row)
+        .enumerate()
+        .for_each(|(ci, vc)| {
+            let r0 = ci * per;
+            let rows = (tiles - r0).min(per);
+            let vc = vc.as_mut_ptr().cast::<U>();
+            for r in 0..rows {
+                let (img, ty, tx) = tile_at(r0 + r, th, tw);
+                let mut d = [std::ptr::null::<T>(); N];
+                for (k, p) in d.iter_mut().enumerate() {
+                    let iy = (m * ty + k / s) as isize - 1;
+                    let ix = (m * tx + k % s) as isize - 1;
+                    if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
+                        let px = (img * h + iy as usize) * w + ix as usize;
+                        *p = x[px * c..].as_ptr();
+                    }
+                }
+                for cb in 0..c / block {
+                    let mut dc = d;
+                    for p in dc.iter_mut().filter(|p| !p.is_null()) {
+                        // SAFETY: the pixel's c values lie in `x`, cb * block + block <= c.
+                        *p = unsafe { p.add(cb * block) };
+                    }
+                    // SAFETY: tile r's block cb starts at r * row + cb * units of this chunk,
+                    // whose positions lie rows * row apart: the writes stay inside the chunk.
+                    transform(&dc, unsafe { vc.add(r * row + cb * units) }, rows * row);
+                }
+            }
+        });
+    // SAFETY: the chunks above wrote all `len` values (the transforms' contract).
+    unsafe { v.set_len(len) };
+    v
 }
 
 /// The image, tile row and tile column of tile `t` (image-major, `th x tw` tiles per image).

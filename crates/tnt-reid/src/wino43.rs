@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use crate::fast::{with_scratch, Act, Aligned, OutPtr};
 use crate::fast32::{kernel, MR, NR};
 use crate::weights::ConvWeights;
-use crate::wino::tile_at;
+use crate::wino::{tile_at, transform_inputs, transform_kernel};
 
 /// Positions of a transformed tile (6 x 6).
 const P: usize = 36;
@@ -36,23 +36,6 @@ const G: [[f64; 3]; 6] = [
     [0.0, 0.0, 1.0],
 ];
 
-/// The transformed 3x3 kernel `U = G g G^T`, row-major 6 x 6.
-fn transform_kernel(g: &[f64; 9]) -> [f64; P] {
-    let mut t = [[0.0f64; 3]; 6];
-    for (i, ti) in t.iter_mut().enumerate() {
-        for (j, tij) in ti.iter_mut().enumerate() {
-            *tij = (0..3).map(|k| G[i][k] * g[k * 3 + j]).sum();
-        }
-    }
-    let mut u = [0.0f64; P];
-    for i in 0..6 {
-        for j in 0..6 {
-            u[i * 6 + j] = (0..3).map(|k| t[i][k] * G[j][k]).sum();
-        }
-    }
-    u
-}
-
 impl Wino43 {
     /// Packs `c` for Winograd, or `None` when it is not a 3x3 stride-1 convolution whose input
     /// channels are a multiple of 8 and output channels a multiple of [`NR`].
@@ -71,7 +54,7 @@ impl Wino43 {
                 for (k, v) in g.iter_mut().enumerate() {
                     *v = c.weight[(o * cin + ci) * 9 + k] as f64;
                 }
-                for (xi, v) in transform_kernel(&g).into_iter().enumerate() {
+                for (xi, v) in transform_kernel(&g, &G).into_iter().enumerate() {
                     w[((xi * tiles + t) * cin + ci) * NR + j] = v as f32;
                 }
             }
@@ -225,43 +208,20 @@ pub(crate) fn conv(x: &Act, n: usize, wp: &Wino43, res: Option<&Act>, relu: bool
     let tiles = n * th * tw;
     let per = crate::fast::chunk_tiles(4 * cin, MR);
     let chunks = tiles.div_ceil(per);
-    // The transformed inputs, chunk by chunk, each [36][its tiles][cin]; every value is written by
-    // the input transforms before a GEMM reads it.
-    let vlen = P * tiles * cin;
-    let mut v: Vec<f32> = Vec::with_capacity(vlen);
-    v.spare_capacity_mut()[..vlen]
-        .par_chunks_mut(P * per * cin)
-        .enumerate()
-        .for_each(|(c, vc)| {
-            let r0 = c * per;
-            let rows = (tiles - r0).min(per);
-            let vc = vc.as_mut_ptr().cast::<f32>();
-            for r in 0..rows {
-                let (img, ty, tx) = tile_at(r0 + r, th, tw);
-                let mut d = [std::ptr::null::<f32>(); P];
-                for (k, p) in d.iter_mut().enumerate() {
-                    let iy = (4 * ty + k / 6) as isize - 1;
-                    let ix = (4 * tx + k % 6) as isize - 1;
-                    if iy >= 0 && iy < h as isize && ix >= 0 && ix < w as isize {
-                        let px = (img * h + iy as usize) * w + ix as usize;
-                        *p = x.data[px * cin..].as_ptr();
-                    }
-                }
-                for cb in 0..cin / 8 {
-                    let mut dc = d;
-                    for p in dc.iter_mut().filter(|p| !p.is_null()) {
-                        // SAFETY: the pixel's cin values lie in `x`, cb * 8 + 8 <= cin.
-                        *p = unsafe { p.add(cb * 8) };
-                    }
-                    // SAFETY: Wino43 is only used by Fp32Net, built only when the CPU has avx2
-                    // and fma; the 36 reads of 8 values lie within `x`, the 36 writes of 8
-                    // within this chunk of `v` (position stride rows * cin).
-                    unsafe { input_tile(&dc, vc.add(r * cin + cb * 8), rows * cin) };
-                }
-            }
-        });
-    // SAFETY: the chunks above wrote all `vlen` values.
-    unsafe { v.set_len(vlen) };
+    // The transformed inputs, [36][its tiles][cin] per chunk.
+    let v = transform_inputs::<f32, f32, P>(
+        &x.data,
+        (h, w, cin),
+        n,
+        4,
+        per,
+        (8, 8),
+        |d, dst, stride| {
+            // SAFETY: Wino43 is only used by Fp32Net, built only when the CPU has avx2 and fma; the
+            // 36 reads and writes of 8 values are the ones transform_inputs vouches for.
+            unsafe { input_tile(d, dst, stride) }
+        },
+    );
     let len = n * h * w * cout;
     // Not zeroed: every value is written by an output tile below (the tiles cover the image, h
     // and w being multiples of 4), before `set_len` at the end.
