@@ -440,7 +440,8 @@ impl<T> std::ops::Deref for Aligned<T> {
 /// A raw output pointer that tasks writing disjoint parts of one buffer share.
 #[derive(Clone, Copy)]
 pub(crate) struct OutPtr(pub(crate) *mut f32);
-// SAFETY: every task writes only its own rows and channels of the buffer (see `wino43::conv`).
+// SAFETY: every task writes only its own tiles and channels of the buffer (see `wino::conv` and
+// `wino43::conv`).
 unsafe impl Send for OutPtr {}
 unsafe impl Sync for OutPtr {}
 

@@ -153,7 +153,8 @@ impl Packed {
 /// The kernel: `acc[r][..] = sum_p a[r][p] . w[p][..]` (i16 pairs, i32 sums) for MR rows (row
 /// stride `lda` pairs) and NR channels, dequantised by the row scale `rs[r]` times the channel
 /// scales `cs[..]`, written to `out` rows (stride `ldo`) with bias and, if not null, the residual
-/// rows `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows.
+/// rows `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows. `w` must be
+/// 32-byte aligned (a tile of [`Aligned`] weights): its rows are read with aligned loads.
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
 pub(crate) unsafe fn kernel(

@@ -58,7 +58,8 @@ impl Packed {
 
 /// The kernel: `acc[r][..] = sum_p a[r][p] * w[p][..]` for MR rows (row stride `lda`) and NR
 /// channels, written to `out` rows (stride `ldo`) with bias and, if not null, the residual rows
-/// `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows.
+/// `res` (same stride) added, then ReLU if `relu`, for the first `rows` rows. `w` must be 32-byte
+/// aligned (a tile of [`Aligned`] weights): its rows are read with aligned loads.
 #[target_feature(enable = "avx2,fma")]
 #[allow(clippy::too_many_arguments)]
 pub(crate) unsafe fn kernel(

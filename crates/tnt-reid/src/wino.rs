@@ -6,7 +6,9 @@
 //! output channel with the same overflow-free bound as the direct path. The 16 products are i16
 //! GEMMs on the direct path's kernel; the output transform (A^T m A), bias, residual and ReLU run
 //! in f32. Each tile belongs to one image and keeps its image's scale, so a crop's embedding still
-//! does not depend on its batch.
+//! does not depend on its batch. The whole layer's input transforms come first; then each task
+//! takes a chunk of tiles and NR output channels, runs its 16 GEMMs (each position's weights read
+//! once for the chunk) and the chunk's output transforms while its products are in the cache.
 
 use rayon::prelude::*;
 

@@ -4,8 +4,8 @@
 //! tile's transforms multiply by up to 8, which fp32 absorbs but 16-bit integers would not, so this
 //! is the fp32 network's form. The weight transform (G g G^T) is done in f64, the input (B^T d B)
 //! and output (A^T m A) transforms in f32 with AVX2 + FMA; the 36 products are GEMMs on the fp32
-//! direct path's kernel, each block's output transform (with bias, residual and ReLU) run while
-//! its products are in the L1 cache.
+//! direct path's kernel, blocked as in [`crate::wino`], and each chunk's output transforms (with
+//! bias, residual and ReLU) run while its products are in the cache.
 
 use rayon::prelude::*;
 
