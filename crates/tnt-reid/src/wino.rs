@@ -217,12 +217,10 @@ pub(crate) fn conv(
     relu: bool,
 ) -> Act {
     let (h, w, cin, cout) = (x.h, x.w, wp.cin, wp.cout);
-    let (th, tw) = (h / 2, w / 2);
+    let tpi = (h / 2) * (w / 2);
     let cpairs = cin / 2;
     let ntiles = cout / NR;
-    let tiles = n * th * tw;
     let per = chunk_tiles(4 * cpairs, MR);
-    let chunks = tiles.div_ceil(per);
     // The transformed inputs, [16][its tiles][cpairs] per chunk.
     let v =
         transform_inputs::<u16, u32, 16>(xq, (h, w, cin), n, 2, per, (16, 8), |d, dst, stride| {
@@ -230,83 +228,128 @@ pub(crate) fn conv(
             // 16 values and the 16 writes of 8 words are the ones transform_inputs vouches for.
             unsafe { input_tile(d, dst, stride) }
         });
+    let zeros = [0.0f32; NR];
+    let data = gemm_tasks::<4>(
+        (n, h, w, cout),
+        2,
+        16,
+        per,
+        res,
+        |xi, t, (r0, rows), b, nb, dst| {
+            // Each row's activation scale: its tile's image's (rows past `nb` are not stored),
+            // with one division per block.
+            let first = r0 + b;
+            let mut img = first / tpi;
+            let rs: [f32; MR] = std::array::from_fn(|i| {
+                while first + i.min(nb - 1) >= (img + 1) * tpi {
+                    img += 1;
+                }
+                iscale[img]
+            });
+            // SAFETY: as for the direct path's kernel (fast16::conv): it reads rows b..b+MR of
+            // position xi's inputs in this chunk of `v` (clamped to `nb`), one weight tile, the
+            // row scales of the rows it stores and NR channel scales and zero biases, and writes
+            // `nb` rows of NR values at `dst`.
+            unsafe {
+                kernel(
+                    cpairs,
+                    v[(16 * r0 + xi * rows + b) * cpairs..].as_ptr(),
+                    cpairs,
+                    wp.w[(xi * ntiles + t) * cpairs * NR..].as_ptr(),
+                    rs.as_ptr(),
+                    wp.scale.as_ptr().add(xi * cout + t * NR),
+                    zeros.as_ptr(),
+                    dst,
+                    NR,
+                    nb,
+                    std::ptr::null(),
+                    false,
+                );
+            }
+        },
+        |prod, stride, c0, out, res| {
+            // SAFETY: avx2 as above; the reads and writes gemm_tasks vouches for, and 8 biases.
+            unsafe { output_tile(prod, stride, wp.bias.as_ptr().add(c0), *out, *res, relu) }
+        },
+    );
+    Act {
+        h,
+        w,
+        c: cout,
+        data,
+    }
+}
+
+/// The GEMM and output stage of a Winograd convolution of `n` images (`h x w`, `cout` output
+/// channels) in `m x m` output tiles (`T` = m * m pixels) with `positions` transformed positions,
+/// after [`transform_inputs`] in chunks of `per` tiles: one task per chunk and NR output channels.
+/// For each position `xi` and block of rows `b..b + nb` (nb <= MR) of the chunk that starts at
+/// tile `r0` and holds `rows` tiles, `gemm(xi, t, (r0, rows), b, nb, dst)` must write those rows'
+/// products for the channels `t * NR..` at `dst` (NR values per row). Then, for each of the
+/// chunk's tiles and each 8 of its channels from `c0`, `output(prod, stride, c0, out, res)` gets
+/// the tile's first product (position stride `stride`) and its pixels' output (and residual, or
+/// null) pointers at `c0`, and must write those 8 channels of every pixel. Returns the output,
+/// channel-last.
+pub(crate) fn gemm_tasks<const T: usize>(
+    (n, h, w, cout): (usize, usize, usize, usize),
+    m: usize,
+    positions: usize,
+    per: usize,
+    res: Option<&Act>,
+    gemm: impl Fn(usize, usize, (usize, usize), usize, usize, *mut f32) + Sync,
+    output: impl Fn(*const f32, usize, usize, &[*mut f32; T], &[*const f32; T]) + Sync,
+) -> Vec<f32> {
+    assert_eq!(m * m, T, "an {m} x {m} tile has {} pixels", m * m);
+    let (th, tw) = (h / m, w / m);
+    let tiles = n * th * tw;
+    let chunks = tiles.div_ceil(per);
+    let ntiles = cout / NR;
     let len = n * h * w * cout;
-    // Not zeroed: every value is written by an output tile below (the tiles cover the image, h
-    // and w being even), before `set_len` at the end.
+    // Not zeroed: every value is written by an output call below (the tiles cover the images, h
+    // and w being multiples of m), before `set_len` at the end.
     let mut out: Vec<f32> = Vec::with_capacity(len);
     let base = OutPtr(out.as_mut_ptr());
-    let zeros = [0.0f32; NR];
     (0..chunks * ntiles).into_par_iter().for_each(|task| {
         let (c, t) = (task / ntiles, task % ntiles);
         let r0 = c * per;
         let rows = (tiles - r0).min(per);
-        let vc = &v[16 * r0 * cpairs..][..16 * rows * cpairs];
-        // Each tile's activation scale: its image's.
-        let rs: Vec<f32> = (r0..r0 + rows).map(|r| iscale[r / (th * tw)]).collect();
-        // The chunk's 16 products for these NR channels, [16][rows][NR]; every value is written
-        // by a kernel before an output tile reads it.
-        with_scratch(16 * rows * NR, |prod: &mut [f32]| {
-            for xi in 0..16 {
-                let wt = &wp.w[(xi * ntiles + t) * cpairs * NR..][..cpairs * NR];
+        // The chunk's products for these NR channels, [positions][rows][NR]; every value is
+        // written by `gemm` before `output` reads it.
+        with_scratch(positions * rows * NR, |prod: &mut [f32]| {
+            for xi in 0..positions {
                 for b in (0..rows).step_by(MR) {
-                    // SAFETY: as for the direct path's kernel (fast16::conv): it reads rows b..b+MR
-                    // of position xi's inputs (clamped to `rows`), one weight tile, the row scales
-                    // of the rows it stores and NR channel scales and zero biases, and writes
-                    // min(MR, rows - b) rows of NR values to `prod`.
-                    unsafe {
-                        kernel(
-                            cpairs,
-                            vc.as_ptr().add((xi * rows + b) * cpairs),
-                            cpairs,
-                            wt.as_ptr(),
-                            rs.as_ptr().add(b),
-                            wp.scale.as_ptr().add(xi * cout + t * NR),
-                            zeros.as_ptr(),
-                            prod.as_mut_ptr().add((xi * rows + b) * NR),
-                            NR,
-                            (rows - b).min(MR),
-                            std::ptr::null(),
-                            false,
-                        );
-                    }
+                    let dst = prod[(xi * rows + b) * NR..].as_mut_ptr();
+                    gemm(xi, t, (r0, rows), b, (rows - b).min(MR), dst);
                 }
             }
             for r in 0..rows {
                 let (img, ty, tx) = tile_at(r0 + r, th, tw);
-                // The tile's 4 output pixels' offsets in the output (and the residual).
-                let at = [0, 1, w, w + 1].map(|o| ((img * h + 2 * ty) * w + 2 * tx + o) * cout);
+                // The tile's pixels' offsets in the output (and the residual).
+                let at: [usize; T] = std::array::from_fn(|k| {
+                    ((img * h + m * ty + k / m) * w + m * tx + k % m) * cout
+                });
                 for half in 0..NR / 8 {
                     let c0 = t * NR + half * 8;
-                    // SAFETY: avx2 as above; 16 reads of 8 values within `prod` (position stride
-                    // rows * NR), 8 biases, and the tile's 4 output (and residual) pixels'
-                    // channels c0..c0 + 8, inside `out`'s capacity (and `res`, laid out as the
-                    // output). No other task writes these values: tasks differ in their tiles or
-                    // their channels.
-                    unsafe {
-                        let outp = at.map(|o| base.at(o + c0));
-                        let resp = at
-                            .map(|o| res.map_or(std::ptr::null(), |x| x.data.as_ptr().add(o + c0)));
-                        output_tile(
-                            prod.as_ptr().add(r * NR + half * 8),
-                            rows * NR,
-                            wp.bias.as_ptr().add(c0),
-                            outp,
-                            resp,
-                            relu,
-                        )
-                    };
+                    // SAFETY: the tile's pixels' channels c0..c0 + 8 lie inside `out`'s capacity
+                    // (and `res`, laid out as the output). No other task writes them: tasks differ
+                    // in their tiles or their channels.
+                    let outp = at.map(|o| unsafe { base.at(o + c0) });
+                    let resp =
+                        at.map(|o| res.map_or(std::ptr::null(), |x| x.data[o + c0..].as_ptr()));
+                    output(
+                        prod[r * NR + half * 8..].as_ptr(),
+                        rows * NR,
+                        c0,
+                        &outp,
+                        &resp,
+                    );
                 }
             }
         })
     });
     // SAFETY: the tasks above wrote all `len` values (see the comment at `out`).
     unsafe { out.set_len(len) };
-    Act {
-        h,
-        w,
-        c: cout,
-        data: out,
-    }
+    out
 }
 
 /// The input transforms of every tile of `n` images (`h x w`, `c` channel-last values per pixel

@@ -7,12 +7,10 @@
 //! direct path's kernel, blocked as in [`crate::wino`], and each chunk's output transforms (with
 //! bias, residual and ReLU) run while its products are in the cache.
 
-use rayon::prelude::*;
-
-use crate::fast::{with_scratch, Act, Aligned, OutPtr};
+use crate::fast::{Act, Aligned};
 use crate::fast32::{kernel, MR, NR};
 use crate::weights::ConvWeights;
-use crate::wino::{tile_at, transform_inputs, transform_kernel};
+use crate::wino::{gemm_tasks, transform_inputs, transform_kernel};
 
 /// Positions of a transformed tile (6 x 6).
 const P: usize = 36;
@@ -128,21 +126,14 @@ unsafe fn input_tile(d: &[*const f32; P], v: *mut f32, stride: usize) {
     // W = B^T d: the columns' combinations of rows.
     let mut w = [_mm256_setzero_ps(); P];
     for j in 0..6 {
-        let col = bt6([x[j], x[6 + j], x[12 + j], x[18 + j], x[24 + j], x[30 + j]]);
+        let col = bt6(std::array::from_fn(|i| x[i * 6 + j]));
         for (i, c) in col.into_iter().enumerate() {
             w[i * 6 + j] = c;
         }
     }
     // V = W B: the same combinations of each row's columns.
     for i in 0..6 {
-        let row = bt6([
-            w[i * 6],
-            w[i * 6 + 1],
-            w[i * 6 + 2],
-            w[i * 6 + 3],
-            w[i * 6 + 4],
-            w[i * 6 + 5],
-        ]);
+        let row = bt6(std::array::from_fn(|j| w[i * 6 + j]));
         for (j, r) in row.into_iter().enumerate() {
             _mm256_storeu_ps(v.add((i * 6 + j) * stride), r);
         }
@@ -165,8 +156,9 @@ unsafe fn output_tile(
     // Z = A^T m: the columns' combinations of rows, 4 x 6.
     let mut z = [_mm256_setzero_ps(); 24];
     for j in 0..6 {
-        let ld = |i: usize| _mm256_loadu_ps(m.add((i * 6 + j) * stride));
-        let col = at6([ld(0), ld(1), ld(2), ld(3), ld(4), ld(5)]);
+        let col = at6(std::array::from_fn(|i| {
+            _mm256_loadu_ps(m.add((i * 6 + j) * stride))
+        }));
         for (i, c) in col.into_iter().enumerate() {
             z[i * 6 + j] = c;
         }
@@ -174,14 +166,7 @@ unsafe fn output_tile(
     let b = _mm256_loadu_ps(bias);
     let zero = _mm256_setzero_ps();
     for i in 0..4 {
-        let row = at6([
-            z[i * 6],
-            z[i * 6 + 1],
-            z[i * 6 + 2],
-            z[i * 6 + 3],
-            z[i * 6 + 4],
-            z[i * 6 + 5],
-        ]);
+        let row = at6(std::array::from_fn(|j| z[i * 6 + j]));
         for (j, mut v) in row.into_iter().enumerate() {
             let k = i * 4 + j;
             v = _mm256_add_ps(v, b);
@@ -203,11 +188,8 @@ unsafe fn output_tile(
 /// transforms.
 pub(crate) fn conv(x: &Act, n: usize, wp: &Wino43, res: Option<&Act>, relu: bool) -> Act {
     let (h, w, cin, cout) = (x.h, x.w, wp.cin, wp.cout);
-    let (th, tw) = (h / 4, w / 4);
     let ntiles = cout / NR;
-    let tiles = n * th * tw;
     let per = crate::fast::chunk_tiles(4 * cin, MR);
-    let chunks = tiles.div_ceil(per);
     // The transformed inputs, [36][its tiles][cin] per chunk.
     let v = transform_inputs::<f32, f32, P>(
         &x.data,
@@ -222,78 +204,42 @@ pub(crate) fn conv(x: &Act, n: usize, wp: &Wino43, res: Option<&Act>, relu: bool
             unsafe { input_tile(d, dst, stride) }
         },
     );
-    let len = n * h * w * cout;
-    // Not zeroed: every value is written by an output tile below (the tiles cover the image, h
-    // and w being multiples of 4), before `set_len` at the end.
-    let mut out: Vec<f32> = Vec::with_capacity(len);
-    let base = OutPtr(out.as_mut_ptr());
     let zeros = [0.0f32; NR];
-    (0..chunks * ntiles).into_par_iter().for_each(|task| {
-        let (c, t) = (task / ntiles, task % ntiles);
-        let r0 = c * per;
-        let rows = (tiles - r0).min(per);
-        let vc = &v[P * r0 * cin..][..P * rows * cin];
-        // The chunk's 36 products for these NR channels, [36][rows][NR]; every value is written
-        // by a kernel before an output tile reads it.
-        with_scratch(P * rows * NR, |prod: &mut [f32]| {
-            for xi in 0..P {
-                let wt = &wp.w[(xi * ntiles + t) * cin * NR..][..cin * NR];
-                for b in (0..rows).step_by(MR) {
-                    // SAFETY: as for the direct path's kernel (fast32::conv): it reads rows
-                    // b..b+MR of position xi's inputs (clamped to `rows`), one weight tile and NR
-                    // zero biases, and writes min(MR, rows - b) rows of NR values to `prod`.
-                    unsafe {
-                        kernel(
-                            cin,
-                            vc.as_ptr().add((xi * rows + b) * cin),
-                            cin,
-                            wt.as_ptr(),
-                            zeros.as_ptr(),
-                            prod.as_mut_ptr().add((xi * rows + b) * NR),
-                            NR,
-                            (rows - b).min(MR),
-                            std::ptr::null(),
-                            false,
-                        );
-                    }
-                }
+    let data = gemm_tasks::<16>(
+        (n, h, w, cout),
+        4,
+        P,
+        per,
+        res,
+        |xi, t, (r0, rows), b, nb, dst| {
+            // SAFETY: as for the direct path's kernel (fast32::conv): it reads rows b..b+MR of
+            // position xi's inputs in this chunk of `v` (clamped to `nb`), one weight tile and NR
+            // zero biases, and writes `nb` rows of NR values at `dst`.
+            unsafe {
+                kernel(
+                    cin,
+                    v[(P * r0 + xi * rows + b) * cin..].as_ptr(),
+                    cin,
+                    wp.w[(xi * ntiles + t) * cin * NR..].as_ptr(),
+                    zeros.as_ptr(),
+                    dst,
+                    NR,
+                    nb,
+                    std::ptr::null(),
+                    false,
+                );
             }
-            for r in 0..rows {
-                let (img, ty, tx) = tile_at(r0 + r, th, tw);
-                // The tile's 16 output pixels' offsets in the output (and the residual).
-                let at: [usize; 16] = std::array::from_fn(|k| {
-                    ((img * h + 4 * ty + k / 4) * w + 4 * tx + k % 4) * cout
-                });
-                for half in 0..NR / 8 {
-                    let c0 = t * NR + half * 8;
-                    // SAFETY: avx2 and fma as above; 36 reads of 8 values within `prod`
-                    // (position stride rows * NR), 8 biases, and the tile's 16 output (and
-                    // residual) pixels' 8 channels c0..c0 + 8, inside `out`'s capacity (and
-                    // `res`, laid out as the output). No other task writes these values: tasks
-                    // differ in their tiles or their channels.
-                    unsafe {
-                        let outp = at.map(|o| base.at(o + c0));
-                        let resp = at
-                            .map(|o| res.map_or(std::ptr::null(), |x| x.data.as_ptr().add(o + c0)));
-                        output_tile(
-                            prod.as_ptr().add(r * NR + half * 8),
-                            rows * NR,
-                            wp.bias.as_ptr().add(c0),
-                            &outp,
-                            &resp,
-                            relu,
-                        )
-                    };
-                }
-            }
-        })
-    });
-    // SAFETY: the tasks above wrote all `len` values (see the comment at `out`).
-    unsafe { out.set_len(len) };
+        },
+        |prod, stride, c0, out, res| {
+            // SAFETY: avx2 and fma as above; the reads and writes gemm_tasks vouches for, and 8
+            // biases.
+            unsafe { output_tile(prod, stride, wp.bias.as_ptr().add(c0), out, res, relu) }
+        },
+    );
     Act {
         h,
         w,
         c: cout,
-        data: out,
+        data,
     }
 }
