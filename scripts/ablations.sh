@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the `tnt` rows of the README's *Results* table: each variant tracked and scored on
+# Regenerates the `tnt` rows of the results table of docs/results.md: each variant tracked and scored on
 # one split of a benchmark root, printed as a table (HOTA / IDF1 / MOTA x100, IDSW).
 #
 #   cargo build --release -p tnt-cli

@@ -4,7 +4,7 @@
 # burn's CUDA backend links it into kernels that call exp, log, tanh and the like; it looks for it
 # under $CUDA_PATH (then /usr/local/cuda, /opt/cuda, /usr/lib/cuda, /usr). The wheel's ptxas (NVIDIA's
 # PTX assembler, a CPU program, 35 MB) comes along into DIR/bin with WITH_PTXAS=1: the offline PTX
-# check (README: GPU) assembles the PTX that tnt's CUDA build generates with it, without a GPU.
+# check (docs/gpu.md) assembles the PTX that tnt's CUDA build generates with it, without a GPU.
 # Usage: [WITH_PTXAS=1] scripts/cuda/libdevice-from-pypi.sh DIR    then: export CUDA_PATH=DIR
 set -euo pipefail
 DIR="${1:?usage: $0 DIR}"

@@ -23,7 +23,7 @@ use crate::settings::{self, Preset};
 #[command(after_help = "\
 Examples:
   # The mot17 preset's two settings, leave one sequence out on the MOT17 first halves, with each
-  # fold's model fitted as the preset's built-in model is (README, The mot17 preset):
+  # fold's model fitted as the preset's built-in model is (docs/results.md, The mot17 preset):
   tnt tune ../shared/data/MOT17/train --refit --fit-with base --train-set ego_motion=false \\
     --jitter-power 0.5 --grid iou_thresh=0.5,0.6 --grid hold=0,15 --out best.toml
   # One setting around the preset, with its built-in model (no refit):

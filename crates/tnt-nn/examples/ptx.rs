@@ -1,6 +1,6 @@
 //! Prints the PTX that the CUDA build generates for TrackletNet's edge-cost kernel, without a GPU:
 //! `cargo run --release -p tnt-nn --features cuda --example ptx -- [SM]` (default 90, an H100;
-//! libdevice under `$CUDA_PATH`, see the README's GPU section).
+//! libdevice under `$CUDA_PATH`, see docs/gpu.md).
 
 fn main() {
     let sm: u32 = match std::env::args().nth(1).map(|a| a.parse()) {

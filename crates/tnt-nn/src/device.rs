@@ -106,7 +106,7 @@ fn driver_loads() -> std::result::Result<(), String> {
 fn cuda(index: usize) -> Result<Device> {
     Err(NnError::Device(format!(
         "device cuda:{index}: this tnt was built without CUDA; rebuild it with \
-         `cargo build --release --features cuda` (see the README's GPU section)"
+         `cargo build --release --features cuda` (see docs/gpu.md)"
     )))
 }
 

@@ -15,8 +15,7 @@ use crate::weights::{ReidWeights, DIM};
 /// Crops per network batch by default (burn's network and the bf16 one; see [`AVX2_BATCH`]).
 pub const DEFAULT_BATCH: usize = 32;
 /// Crops per batch by default for the i16 and fp32 AVX2 networks: smaller batches keep their
-/// activations in the cache, and on a 2-core AMD EPYC batches of 8 ran fastest (README,
-/// *Appearance*).
+/// activations in the cache, and on a 2-core AMD EPYC batches of 8 ran fastest (docs/appearance.md).
 pub const AVX2_BATCH: usize = 8;
 
 /// A native CPU network that runs in place of burn's.

@@ -94,7 +94,7 @@ pub struct TrackerConfig {
     /// A match with IoU below this (and >= `iou_thresh`) is dropped when another pairing of its
     /// track or detection has IoU >= `contest_iou`, so a weak match in a crowd ends the tracklet and
     /// the linking decides (<= `iou_thresh`, the default, disables it: 0.65 helped the MOT17 first
-    /// halves but cost the PETS09 FRCNN first half 5 HOTA; README, *Contested matches*).
+    /// halves but cost the PETS09 FRCNN first half 5 HOTA; docs/results.md, *Contested matches*).
     pub iou_sure: f64,
     /// Runner-up IoU that makes a weak match contested (see `iou_sure`).
     pub contest_iou: f64,
