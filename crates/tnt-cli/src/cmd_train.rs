@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use tnt_mot::records::write_atomic;
 use tnt_mot::FrameSel;
 use tnt_nn::{roc_auc, TrackletNetConfig, TrainConfig, Trainer};
 use tnt_track::edges::{edge_round, EdgeAugment, EdgePool, EdgeRound};
@@ -16,6 +17,7 @@ use tnt_track::rng::Rng;
 use tnt_track::training::{train_seq, PairSampler, SamplerConfig, TrainSeq};
 use tnt_track::window::AppearanceRows;
 
+use crate::curve::CurvePoint;
 use crate::nn::to_pair_batch;
 
 /// Arguments of `tnt train`.
@@ -64,6 +66,19 @@ pub struct TrainArgs {
     /// Save a checkpoint and report validation every this many steps.
     #[arg(long, default_value_t = 500)]
     pub checkpoint_every: usize,
+    /// Score the validation pairs and edges every this many steps, for the training curve
+    /// [default: at every checkpoint].
+    #[arg(long)]
+    pub eval_every: Option<usize>,
+    /// Write the training curve here as CSV, rewritten at every validation: step, learning rate,
+    /// mean training loss and accuracy since the previous row, validation pairs' and edges' loss,
+    /// accuracy and ROC AUC, seconds (TrackletNet only).
+    #[arg(long)]
+    pub curve: Option<PathBuf>,
+    /// Draw the training curve here as SVG, rewritten at every validation: the losses, and the
+    /// accuracies and ROC AUCs, against the step (TrackletNet only).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
     /// Validation pairs.
     #[arg(long, default_value_t = 2000)]
     pub val_pairs: usize,
@@ -395,8 +410,7 @@ pub(crate) fn fit_linear<D: Borrow<SeqData> + Sync>(
 /// Writes a linear model file atomically and says so.
 fn save_linear(out: &std::path::Path, m: &LinearModel, names: &[&str], t0: Instant) -> Result<()> {
     let text = crate::nn::linear_to_toml(m, names)?;
-    tnt_mot::records::write_atomic(out, text.as_bytes())
-        .with_context(|| format!("writing {}", out.display()))?;
+    write_atomic(out, text.as_bytes()).with_context(|| format!("writing {}", out.display()))?;
     eprintln!(
         "saved {} after {:.1} s",
         out.display(),
@@ -705,10 +719,20 @@ fn check_args(a: &TrainArgs) -> Result<()> {
         ("batch", a.batch, 2),
         ("checkpoint-every", a.checkpoint_every, 1),
         ("edge-rounds", a.edge_rounds, 1),
+        ("eval-every", a.eval_every.unwrap_or(1), 1),
     ] {
         if v < least {
             bail!("--{name} {v}: expected a whole number >= {least}");
         }
+    }
+    if matches!(a.arch.as_str(), "linear" | "appearance")
+        && (a.eval_every.is_some() || a.curve.is_some() || a.plot.is_some())
+    {
+        bail!(
+            "--eval-every, --curve and --plot draw TrackletNet's training curve; --arch {} is \
+             fitted in one go and has none",
+            a.arch
+        );
     }
     Ok(())
 }
@@ -803,17 +827,27 @@ pub fn run(a: TrainArgs) -> Result<()> {
     );
     let t0 = Instant::now();
     let (mut ema_loss, mut ema_acc) = (0.7f64, 0.5f64);
+    // The training curve, and the steps' summed loss and accuracy since its last point.
+    let mut curve: Vec<CurvePoint> = Vec::new();
+    let (mut sum_loss, mut sum_acc, mut since) = (0.0f64, 0.0f64, 0usize);
+    let caption = format!(
+        "tnt train --arch {}: {} steps of {} pairs, seed {}, validation on {}",
+        a.arch, a.steps, a.batch, a.seed, a.val_frames
+    );
     for step in 1..=a.steps {
         let batch = to_pair_batch(sampler.batch(a.batch), true);
+        let lr = trainer.lr();
         let (loss, acc) = trainer.try_step(&batch)?;
         ema_loss = 0.98 * ema_loss + 0.02 * loss as f64;
         ema_acc = 0.98 * ema_acc + 0.02 * acc as f64;
+        (sum_loss, sum_acc, since) = (sum_loss + loss as f64, sum_acc + acc as f64, since + 1);
         bar.set_message(format!(
             "loss {ema_loss:.3} acc {ema_acc:.3} lr {:.0e}",
             trainer.lr()
         ));
         bar.inc(1);
-        if step % a.checkpoint_every == 0 || step == a.steps {
+        let checkpoint = step % a.checkpoint_every == 0 || step == a.steps;
+        if checkpoint || a.eval_every.is_some_and(|k| step % k == 0) {
             let (vl, va, probs) = trainer.try_evaluate(&val_batch)?;
             let auc = roc_auc(&probs, val_batch.labels.as_deref().unwrap_or_default());
             let (el, ea, eprobs) = trainer.try_evaluate(&val_edge_batch)?;
@@ -821,13 +855,41 @@ pub fn run(a: TrainArgs) -> Result<()> {
                 &eprobs,
                 val_edge_batch.labels.as_deref().unwrap_or_default(),
             );
+            curve.push(CurvePoint {
+                step,
+                lr,
+                train_loss: sum_loss / since as f64,
+                train_acc: sum_acc / since as f64,
+                val_loss: vl as f64,
+                val_acc: va as f64,
+                val_auc: auc,
+                edge_loss: el as f64,
+                edge_acc: ea as f64,
+                edge_auc: eauc,
+                seconds: t0.elapsed().as_secs_f64(),
+            });
+            (sum_loss, sum_acc, since) = (0.0, 0.0, 0);
+            if let Some(p) = &a.curve {
+                write_atomic(p, crate::curve::to_csv(&curve).as_bytes())
+                    .with_context(|| format!("writing the training curve {}", p.display()))?;
+            }
+            if let Some(p) = &a.plot {
+                write_atomic(
+                    p,
+                    crate::curve::to_svg(&curve, a.steps, &caption).as_bytes(),
+                )
+                .with_context(|| format!("writing the training plot {}", p.display()))?;
+            }
             let msg = format!(
                 "step {step}: train loss {ema_loss:.4} acc {ema_acc:.4} | val pairs loss {vl:.4} acc {va:.4} AUC {auc:.4} | val edges ({}) loss {el:.4} acc {ea:.4} AUC {eauc:.4} | {:.0} s",
                 val_edge_batch.b,
                 t0.elapsed().as_secs_f64()
             );
-            bar.suspend(|| eprintln!("{msg}"));
             tracing::info!("{msg}");
+            if !checkpoint {
+                continue;
+            }
+            bar.suspend(|| eprintln!("{msg}"));
             let ckpt = if step == a.steps {
                 a.out.clone()
             } else {

@@ -14,6 +14,7 @@ mod cmd_synth;
 mod cmd_track;
 mod cmd_train;
 mod cmd_tune;
+mod curve;
 mod device;
 mod intervals;
 mod nn;

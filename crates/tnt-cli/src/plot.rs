@@ -1,21 +1,25 @@
 //! `tnt eval --plot`: TrackEval-style pictures as one SVG file. HOTA, DetA and AssA against the
 //! localisation threshold alpha for every tracker, and DetA against AssA (averaged over alpha)
-//! with the HOTA = sqrt(DetA x AssA) iso-lines.
+//! with the HOTA = sqrt(DetA x AssA) iso-lines. The panel helpers also draw `tnt train --plot`
+//! (`crate::curve`).
 
 use std::fmt::Write as _;
 
 use tnt_mot::metrics::{alphas, mean, NUM_ALPHAS};
 use tnt_mot::{Metrics, TrackerResult};
 
-const PANEL: f64 = 300.0;
-const PAD: f64 = 48.0;
+/// A panel's side, in SVG units.
+pub(crate) const PANEL: f64 = 300.0;
+/// The space around a panel.
+pub(crate) const PAD: f64 = 48.0;
 
 /// Distinct line colours, one per tracker (cycled).
-const COLOURS: [&str; 8] = [
+pub(crate) const COLOURS: [&str; 8] = [
     "#d62728", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
 ];
 
-fn esc(s: &str) -> String {
+/// `s` escaped for SVG text.
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -25,6 +29,28 @@ fn esc(s: &str) -> String {
 /// One square panel at (`ox`, `oy`) with axes from 0 to 1 (x; 0 to 100 when `x_percent`) and 0 to
 /// 100 (y, percent).
 fn axes(svg: &mut String, ox: f64, oy: f64, labels: [&str; 3], x_percent: bool) {
+    let xtick = |t: f64| {
+        if x_percent {
+            format!("{:.0}", 100.0 * t)
+        } else {
+            format!("{t:.1}")
+        }
+    };
+    panel(svg, ox, oy, labels, &xtick, &|t| {
+        format!("{:.0}", 100.0 * t)
+    });
+}
+
+/// One square panel at (`ox`, `oy`) with a title and axis labels (`labels`), and six grid lines on
+/// each axis, at t = 0, 0.2, .., 1 of its width and height, labelled `xtick(t)` and `ytick(t)`.
+pub(crate) fn panel(
+    svg: &mut String,
+    ox: f64,
+    oy: f64,
+    labels: [&str; 3],
+    xtick: &dyn Fn(f64) -> String,
+    ytick: &dyn Fn(f64) -> String,
+) {
     let [title, xlabel, ylabel] = labels;
     let _ = write!(
         svg,
@@ -35,18 +61,14 @@ fn axes(svg: &mut String, ox: f64, oy: f64, labels: [&str; 3], x_percent: bool) 
         let (x, y) = (ox + t * PANEL, oy + PANEL - t * PANEL);
         let _ = write!(
             svg,
-            r##"<line x1="{x}" y1="{oy}" x2="{x}" y2="{}" stroke="#eee"/><line x1="{ox}" y1="{y}" x2="{}" y2="{y}" stroke="#eee"/><text x="{x}" y="{}" font-size="11" text-anchor="middle">{}</text><text x="{}" y="{}" font-size="11" text-anchor="end">{:.0}</text>"##,
+            r##"<line x1="{x}" y1="{oy}" x2="{x}" y2="{}" stroke="#eee"/><line x1="{ox}" y1="{y}" x2="{}" y2="{y}" stroke="#eee"/><text x="{x}" y="{}" font-size="11" text-anchor="middle">{}</text><text x="{}" y="{}" font-size="11" text-anchor="end">{}</text>"##,
             oy + PANEL,
             ox + PANEL,
             oy + PANEL + 14.0,
-            if x_percent {
-                format!("{:.0}", 100.0 * t)
-            } else {
-                format!("{t:.1}")
-            },
+            xtick(t),
             ox - 4.0,
             y + 4.0,
-            100.0 * t
+            ytick(t)
         );
     }
     let _ = write!(
@@ -67,7 +89,14 @@ fn axes(svg: &mut String, ox: f64, oy: f64, labels: [&str; 3], x_percent: bool) 
 }
 
 /// A polyline of (x in 0..1, y in 0..1) points inside the panel at (`ox`, `oy`).
-fn line(svg: &mut String, ox: f64, oy: f64, pts: &[(f64, f64)], colour: &str, dash: bool) {
+pub(crate) fn line(
+    svg: &mut String,
+    ox: f64,
+    oy: f64,
+    pts: &[(f64, f64)],
+    colour: &str,
+    dash: bool,
+) {
     let p: Vec<String> = pts
         .iter()
         .filter(|(x, y)| x.is_finite() && y.is_finite())

@@ -493,6 +493,87 @@ fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
 }
 
 #[test]
+fn the_training_curve_has_a_row_per_validation_and_leaves_the_weights_alone() {
+    let root = shared().join("MOT17/train/MOT17-09-FRCNN");
+    let dir = tempfile::tempdir().unwrap();
+    let train = |out: &Path, extra: &[&str]| {
+        let o = tnt()
+            .arg("train")
+            .arg(&root)
+            .args([
+                "--steps",
+                "40",
+                "--checkpoint-every",
+                "20",
+                "--edges",
+                "0.5",
+            ])
+            .args(["--edge-rounds", "1", "--val-pairs", "200", "--seed", "3"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (csv, svg) = (dir.path().join("curve.csv"), dir.path().join("curve.svg"));
+    let with = dir.path().join("with.safetensors");
+    train(
+        &with,
+        &[
+            "--eval-every",
+            "10",
+            "--curve",
+            csv.to_str().unwrap(),
+            "--plot",
+            svg.to_str().unwrap(),
+        ],
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let steps: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(steps, ["10", "20", "30", "40"], "{text}");
+    for r in &rows {
+        let v: Vec<f64> = r.iter().map(|x| x.parse().unwrap()).collect();
+        assert!(v[2] > 0.0 && v[4] > 0.0 && v[7] > 0.0, "losses: {r:?}");
+        for k in [3, 5, 6, 8] {
+            assert!((0.0..=1.0).contains(&v[k]), "column {k}: {r:?}");
+        }
+    }
+    let picture = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        picture.starts_with("<svg") && picture.contains("<polyline"),
+        "{picture}"
+    );
+    assert!(
+        picture.contains("40 steps of 32 pairs, seed 3"),
+        "{picture}"
+    );
+    // Validating more often reads the network without changing it.
+    let without = dir.path().join("without.safetensors");
+    train(&without, &[]);
+    assert_eq!(
+        std::fs::read(&with).unwrap(),
+        std::fs::read(&without).unwrap()
+    );
+    // The linear model has no curve to draw.
+    let err = failure_stderr(
+        tnt()
+            .arg("train")
+            .arg(&root)
+            .args(["--arch", "linear", "--curve"])
+            .arg(&csv)
+            .arg("--out")
+            .arg(dir.path().join("lin.toml")),
+    );
+    assert!(err.contains("--arch linear is fitted in one go"), "{err}");
+}
+
+#[test]
 fn out_of_range_options_and_settings_stop_before_any_work() {
     let root = shared().join("MOT17/train/MOT17-09-FRCNN");
     let dir = tempfile::tempdir().unwrap();
