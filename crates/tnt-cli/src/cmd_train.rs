@@ -737,9 +737,38 @@ fn check_args(a: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
+/// Makes sure `path` can be written (its folder created if missing) before any training time is
+/// spent: a model or curve that cannot be saved should stop the run at once, not after it.
+fn check_writable(path: &std::path::Path) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("{}: cannot create its folder", path.display()))?;
+    if path.is_dir() {
+        bail!("{}: is a folder, expected a file name", path.display());
+    }
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let probe = dir.join(format!(".{name}.probe{}", std::process::id()));
+    std::fs::File::create(&probe)
+        .with_context(|| format!("{}: cannot write in {}", path.display(), dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// Runs `tnt train`.
 pub fn run(a: TrainArgs) -> Result<()> {
     check_args(&a)?;
+    for p in [Some(&a.out), a.curve.as_ref(), a.plot.as_ref()]
+        .into_iter()
+        .flatten()
+    {
+        check_writable(p)?;
+    }
     let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
     let d = a.appearance_rows;
     if d == 0 && (a.simulate_appearance || a.raw_rows || a.appearance_noise > 0.0) {

@@ -571,6 +571,21 @@ fn the_training_curve_has_a_row_per_validation_and_leaves_the_weights_alone() {
             .arg(dir.path().join("lin.toml")),
     );
     assert!(err.contains("--arch linear is fitted in one go"), "{err}");
+    // An output that cannot be written stops the run before any training, naming it.
+    let blocker = dir.path().join("a-file");
+    std::fs::write(&blocker, "").unwrap();
+    let err = failure_stderr(
+        tnt()
+            .arg("train")
+            .arg(&root)
+            .arg("--out")
+            .arg(blocker.join("m.safetensors")),
+    );
+    assert!(
+        err.contains("a-file/m.safetensors: cannot create its folder"),
+        "{err}"
+    );
+    assert!(!err.contains("training TrackletNet"), "{err}");
 }
 
 #[test]

@@ -50,8 +50,8 @@ impl TrackletNet {
         Ok(canonical_header(bytes))
     }
 
-    /// Saves to `path` atomically (a temporary file in the same folder, then a rename); a device
-    /// or pipe is written in place.
+    /// Saves to `path` atomically (a temporary file in the same folder, created if missing, then
+    /// a rename); a device or pipe is written in place.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
         let bytes = self.to_bytes()?;
@@ -73,6 +73,9 @@ impl TrackletNet {
             .unwrap_or_default();
         let tmp = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
         let write = || -> std::io::Result<()> {
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)?;
+            }
             let mut f = std::fs::File::create(&tmp)?;
             f.write_all(&bytes)?;
             f.sync_all()?;
