@@ -48,6 +48,10 @@ pub struct TrainArgs {
     /// Frames whose ground truth gives the validation pairs.
     #[arg(long, default_value = "second-half", value_parser = FrameSel::parse)]
     pub val_frames: FrameSel,
+    /// Validate on these benchmark roots or sequence folders (their --val-frames) instead of the
+    /// training data's, e.g. a sequence held out of training (TrackletNet without appearance rows).
+    #[arg(long, num_args = 1..)]
+    pub val_data: Vec<PathBuf>,
     /// Optimiser steps.
     #[arg(long, default_value_t = 3000)]
     pub steps: usize,
@@ -163,8 +167,17 @@ pub(crate) struct SeqData {
 
 /// Reads every sequence's ground truth and detections (`--det`, scores normalised as `cfg` says).
 fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
+    load_roots(&a.data, a, cfg)
+}
+
+/// [`load`] for the sequences of `roots`.
+fn load_roots(
+    roots: &[PathBuf],
+    a: &TrainArgs,
+    cfg: &tnt_track::TrackerConfig,
+) -> Result<Vec<SeqData>> {
     let mut seqs = Vec::new();
-    for root in &a.data {
+    for root in roots {
         seqs.extend(tnt_mot::discover(root, None)?);
     }
     load_seqs(seqs, &a.det, cfg, a.app.no_cache)
@@ -261,12 +274,7 @@ fn edge_pool<D: Borrow<SeqData> + Sync>(
 
 /// Ground-truth trajectories of every sequence's `frames`, for gt-cut pairs, with (at most
 /// `variants` of) their appearance rows.
-fn sequences(
-    a: &TrainArgs,
-    data: &[SeqData],
-    frames: FrameSel,
-    variants: usize,
-) -> Result<Vec<TrainSeq>> {
+fn sequences(data: &[SeqData], frames: FrameSel, variants: usize) -> Result<Vec<TrainSeq>> {
     let mut out = Vec::new();
     for (k, s) in data.iter().enumerate() {
         let (first, last) = frames.resolve(s.len)?;
@@ -281,9 +289,8 @@ fn sequences(
     if out.iter().all(|s| s.tracks.is_empty()) {
         bail!(
             "{}: no ground-truth trajectories in the selected frames",
-            a.data
-                .iter()
-                .map(|p| p.display().to_string())
+            data.iter()
+                .map(|s| s.seq.dir.display().to_string())
                 .collect::<Vec<_>>()
                 .join(", ")
         );
@@ -725,6 +732,11 @@ fn check_args(a: &TrainArgs) -> Result<()> {
             bail!("--{name} {v}: expected a whole number >= {least}");
         }
     }
+    if !a.val_data.is_empty()
+        && (a.appearance_rows > 0 || !matches!(a.arch.as_str(), "fast" | "paper"))
+    {
+        bail!("--val-data validates TrackletNet without appearance rows (--arch fast or paper)");
+    }
     if matches!(a.arch.as_str(), "linear" | "appearance")
         && (a.eval_every.is_some() || a.curve.is_some() || a.plot.is_some())
     {
@@ -794,8 +806,14 @@ pub fn run(a: TrainArgs) -> Result<()> {
     } else {
         None
     };
-    let train = sequences(&a, &data, a.frames, usize::MAX)?;
-    let val = sequences(&a, &data, a.val_frames, 1)?;
+    let held_out = if a.val_data.is_empty() {
+        None
+    } else {
+        Some(load_roots(&a.val_data, &a, &cfg)?)
+    };
+    let val_data = held_out.as_deref().unwrap_or(&data);
+    let train = sequences(&data, a.frames, usize::MAX)?;
+    let val = sequences(val_data, a.val_frames, 1)?;
     let scfg = SamplerConfig {
         window: net.window,
         hard_negatives: a.hard_negatives,
@@ -805,7 +823,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     };
     let mut sampler = PairSampler::new(train, scfg.clone(), a.seed);
     // Validation on the tracker's own second-half edges (unaugmented): the pairs that matter.
-    let val_edges = edge_pool(&data, &cfg, a.val_frames, 1, a.seed)?;
+    let val_edges = edge_pool(val_data, &cfg, a.val_frames, 1, a.seed)?;
     let val_edge_batch = to_pair_batch(
         val_edges.all(net.rows(), net.window, net.relative_rows),
         true,

@@ -493,7 +493,7 @@ fn linear_edge_model_trains_on_tracker_edges_and_bad_files_are_named() {
 }
 
 #[test]
-fn the_training_curve_has_a_row_per_validation_and_leaves_the_weights_alone() {
+fn training_curve_rows_held_out_validation_and_unwritable_outputs() {
     let root = shared().join("MOT17/train/MOT17-09-FRCNN");
     let dir = tempfile::tempdir().unwrap();
     let train = |out: &Path, extra: &[&str]| {
@@ -571,6 +571,27 @@ fn the_training_curve_has_a_row_per_validation_and_leaves_the_weights_alone() {
             .arg(dir.path().join("lin.toml")),
     );
     assert!(err.contains("--arch linear is fitted in one go"), "{err}");
+    // --val-data validates on other sequences: their edges, as if they were the training data.
+    let other = shared().join("MOT17/train/MOT17-02-FRCNN");
+    let val_edges = |data: &Path, extra: &[&str]| {
+        let o = tnt()
+            .arg("train")
+            .arg(data)
+            .args(["--steps", "2", "--val-pairs", "20", "--edges", "0"])
+            .args(extra)
+            .arg("--out")
+            .arg(dir.path().join("v.safetensors"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        let at = err.find("val edges (").expect("a validation line") + 11;
+        err[at..].split(')').next().unwrap().to_string()
+    };
+    let own = val_edges(&other, &[]);
+    let held_out = val_edges(&root, &["--val-data", other.to_str().unwrap()]);
+    assert_eq!(held_out, own);
+    assert_ne!(val_edges(&root, &[]), own);
     // An output that cannot be written stops the run before any training, naming it.
     let blocker = dir.path().join("a-file");
     std::fs::write(&blocker, "").unwrap();
