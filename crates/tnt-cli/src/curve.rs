@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use crate::plot::{esc, line, panel, COLOURS, PAD, PANEL};
+use crate::plot::{document, legend_entry, line, panel, COLOURS, PAD, PANEL, TOP};
 
 /// The training and validation numbers at one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,13 +61,8 @@ pub fn to_csv(points: &[CurvePoint]) -> String {
 
 /// The curve as an SVG picture of `steps` steps in all (the x axis), `caption` on top.
 pub fn to_svg(points: &[CurvePoint], steps: usize, caption: &str) -> String {
-    let width = 2.0 * (PANEL + PAD) + PAD + 260.0;
-    let height = PANEL + 2.0 * PAD + 40.0;
-    let mut svg = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif"><rect width="100%" height="100%" fill="white"/><text x="{PAD}" y="20" font-size="14">{}</text>"#,
-        esc(caption)
-    );
-    let oy = PAD + 24.0;
+    let mut svg = document(2, 260.0, caption);
+    let oy = TOP;
     let steps = steps.max(1) as f64;
     let xtick = |t: f64| format!("{:.0}", t * steps);
     let x = |p: &CurvePoint| p.step as f64 / steps;
@@ -118,44 +113,36 @@ pub fn to_svg(points: &[CurvePoint], steps: usize, caption: &str) -> String {
     }
     // Legend, with the last point's numbers.
     let lx = PAD + 2.0 * (PANEL + PAD) - 20.0;
+    let numbers = |loss: f64, acc: f64, auc: Option<f64>| {
+        let auc = auc.map_or(String::new(), |a| format!(" AUC {a:.3}"));
+        format!("loss {loss:.3} acc {acc:.3}{auc}")
+    };
     let last = points.last();
-    let legend = [
+    let legend: [(&str, &str, Option<String>); 3] = [
         (
             train,
             "training batches",
-            last.map(|p| format!("loss {:.3} acc {:.3}", p.train_loss, p.train_acc)),
+            last.map(|p| numbers(p.train_loss, p.train_acc, None)),
         ),
         (
             pairs,
             "validation pairs",
-            last.map(|p| {
-                format!(
-                    "loss {:.3} acc {:.3} AUC {:.3}",
-                    p.val_loss, p.val_acc, p.val_auc
-                )
-            }),
+            last.map(|p| numbers(p.val_loss, p.val_acc, Some(p.val_auc))),
         ),
         (
             edges,
             "validation edges",
-            last.map(|p| {
-                format!(
-                    "loss {:.3} acc {:.3} AUC {:.3}",
-                    p.edge_loss, p.edge_acc, p.edge_auc
-                )
-            }),
+            last.map(|p| numbers(p.edge_loss, p.edge_acc, Some(p.edge_auc))),
         ),
     ];
-    for (i, (colour, name, numbers)) in legend.iter().enumerate() {
-        let y = oy + 16.0 + 36.0 * i as f64;
-        let _ = write!(
-            svg,
-            r##"<rect x="{lx}" y="{}" width="14" height="4" fill="{colour}"/><text x="{}" y="{y}" font-size="12">{name}</text><text x="{}" y="{}" font-size="11" fill="#555">{}</text>"##,
-            y - 4.0,
-            lx + 20.0,
-            lx + 20.0,
-            y + 14.0,
-            esc(numbers.as_deref().unwrap_or(""))
+    for (i, (colour, name, detail)) in legend.iter().enumerate() {
+        legend_entry(
+            &mut svg,
+            lx,
+            i,
+            colour,
+            name,
+            detail.as_deref().unwrap_or(""),
         );
     }
     svg.push_str("</svg>\n");

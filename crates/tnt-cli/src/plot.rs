@@ -121,16 +121,48 @@ pub(crate) fn line(
     );
 }
 
+/// The top of the panels (below the caption).
+pub(crate) const TOP: f64 = PAD + 24.0;
+
+/// The start of an SVG picture with room for `panels` panels side by side and a legend column
+/// `legend` wide, `caption` on top (close it with `</svg>`).
+pub(crate) fn document(panels: usize, legend: f64, caption: &str) -> String {
+    let width = panels as f64 * (PANEL + PAD) + PAD + legend;
+    let height = PANEL + 2.0 * PAD + 40.0;
+    format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif"><rect width="100%" height="100%" fill="white"/><text x="{PAD}" y="20" font-size="14">{}</text>"#,
+        esc(caption)
+    )
+}
+
+/// Legend entry `i` of the column at `lx`: a bar of `colour`, `name`, and `detail` below it.
+pub(crate) fn legend_entry(
+    svg: &mut String,
+    lx: f64,
+    i: usize,
+    colour: &str,
+    name: &str,
+    detail: &str,
+) {
+    let y = TOP + 16.0 + 36.0 * i as f64;
+    let _ = write!(
+        svg,
+        r##"<rect x="{lx}" y="{}" width="14" height="4" fill="{colour}"/><text x="{}" y="{}" font-size="12">{}</text><text x="{}" y="{}" font-size="11" fill="#555">{}</text>"##,
+        y - 4.0,
+        lx + 20.0,
+        y,
+        esc(name),
+        lx + 20.0,
+        y + 14.0,
+        esc(detail)
+    );
+}
+
 /// The SVG picture of `results` (combined over their sequences); `caption` goes on top.
 pub fn to_svg(results: &[TrackerResult], caption: &str) -> String {
     let a = alphas();
-    let width = 4.0 * (PANEL + PAD) + PAD + 240.0;
-    let height = PANEL + 2.0 * PAD + 40.0;
-    let mut svg = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif"><rect width="100%" height="100%" fill="white"/><text x="{PAD}" y="20" font-size="14">{}</text>"#,
-        esc(caption)
-    );
-    let oy = PAD + 24.0;
+    let mut svg = document(4, 240.0, caption);
+    let oy = TOP;
     type Curve = fn(&Metrics) -> &[f64; NUM_ALPHAS];
     let panels: [(&str, Curve); 3] = [
         ("HOTA", |m| &m.hota.hota),
@@ -183,21 +215,20 @@ pub fn to_svg(results: &[TrackerResult], caption: &str) -> String {
     // Legend: tracker and its HOTA / DetA / AssA (means over alpha, x100).
     let lx = PAD + 4.0 * (PANEL + PAD) - 20.0;
     for (i, r) in results.iter().enumerate() {
-        let y = oy + 16.0 + 36.0 * i as f64;
         let h = &r.combined.hota;
-        let _ = write!(
-            svg,
-            r##"<rect x="{lx}" y="{}" width="14" height="4" fill="{}"/><text x="{}" y="{}" font-size="12">{}</text><text x="{}" y="{}" font-size="11" fill="#555">HOTA {:.2} DetA {:.2} AssA {:.2}</text>"##,
-            y - 4.0,
-            COLOURS[i % COLOURS.len()],
-            lx + 20.0,
-            y,
-            esc(&r.tracker),
-            lx + 20.0,
-            y + 14.0,
+        let detail = format!(
+            "HOTA {:.2} DetA {:.2} AssA {:.2}",
             100.0 * mean(&h.hota),
             100.0 * mean(&h.det_a),
             100.0 * mean(&h.ass_a)
+        );
+        legend_entry(
+            &mut svg,
+            lx,
+            i,
+            COLOURS[i % COLOURS.len()],
+            &r.tracker,
+            &detail,
         );
     }
     svg.push_str("</svg>\n");
