@@ -822,7 +822,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ..Default::default()
     };
     let mut sampler = PairSampler::new(train, scfg.clone(), a.seed);
-    // Validation on the tracker's own second-half edges (unaugmented): the pairs that matter.
+    // Validation on the tracker's own edges of --val-frames (unaugmented): the pairs that matter.
     let val_edges = edge_pool(val_data, &cfg, a.val_frames, 1, a.seed)?;
     let val_edge_batch = to_pair_batch(
         val_edges.all(net.rows(), net.window, net.relative_rows),
@@ -877,9 +877,20 @@ pub fn run(a: TrainArgs) -> Result<()> {
     // The training curve, and the steps' summed loss and accuracy since its last point.
     let mut curve: Vec<CurvePoint> = Vec::new();
     let (mut sum_loss, mut sum_acc, mut since) = (0.0f64, 0.0f64, 0usize);
+    let on = match &held_out {
+        Some(h) => format!(
+            "{} of {}",
+            a.val_frames,
+            h.iter()
+                .map(|s| s.seq.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        None => a.val_frames.to_string(),
+    };
     let caption = format!(
-        "tnt train --arch {}: {} steps of {} pairs, seed {}, validation on {}",
-        a.arch, a.steps, a.batch, a.seed, a.val_frames
+        "tnt train --arch {}: {} steps of {} pairs, seed {}, validation on {on}",
+        a.arch, a.steps, a.batch, a.seed
     );
     for step in 1..=a.steps {
         let batch = to_pair_batch(sampler.batch(a.batch), true);
