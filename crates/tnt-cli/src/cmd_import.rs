@@ -188,7 +188,7 @@ pub fn make_sequence(a: &ImportArgs) -> Result<String> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."))
         .to_path_buf();
-    std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
+    tnt_mot::records::create_dir(&parent)?;
     let tmp: PathBuf = parent.join(format!(".{name}.import-{}.tmp", std::process::id()));
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp)?;

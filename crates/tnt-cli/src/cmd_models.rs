@@ -63,7 +63,7 @@ fn sha256_hex(bytes: &[u8]) -> String {
 fn import(file: &Path, label: &str, out: &Path) -> Result<()> {
     let w = tnt_reid::ReidWeights::from_torch(file)?;
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        tnt_mot::records::create_dir(dir)?;
     }
     w.save(out)?;
     eprintln!(

@@ -169,7 +169,7 @@ fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    tnt_mot::records::create_dir(parent)?;
     let name = out
         .file_name()
         .context("--out needs a file or folder name")?

@@ -756,7 +756,7 @@ fn check_writable(path: &std::path::Path) -> Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(&dir)
+    tnt_mot::records::create_dir(&dir)
         .with_context(|| format!("{}: cannot create its folder", path.display()))?;
     if path.is_dir() {
         bail!("{}: is a folder, expected a file name", path.display());

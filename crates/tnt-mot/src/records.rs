@@ -390,6 +390,15 @@ pub fn write_tracks(path: &Path, records: &[TrackRecord]) -> Result<()> {
     write_atomic(path, format_tracks(records).as_bytes())
 }
 
+/// Creates the folder `dir` and its parents. When a part of the path is a file, the error names
+/// that part (`out.txt: a file, not a folder`) instead of the system's "File exists".
+pub fn create_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| match dir.ancestors().find(|a| a.exists()) {
+        Some(a) if !a.is_dir() => MotError::io(a, std::io::Error::other("a file, not a folder")),
+        _ => MotError::io(dir, e),
+    })
+}
+
 /// Writes `bytes` to `path` so that readers see either the old file or the whole new one, never a part.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     // A rename would replace what `path` names: a device or pipe (`/dev/null`, `/dev/stdout`, a
@@ -413,7 +422,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
-    std::fs::create_dir_all(&dir).map_err(|e| MotError::io(&dir, e))?;
+    create_dir(&dir)?;
     let name = path
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
@@ -479,6 +488,18 @@ mod tests {
             assert!(std::fs::metadata(&pipe).unwrap().file_type().is_fifo());
             assert_eq!(reader.join().unwrap(), b"piped");
         }
+    }
+
+    #[test]
+    fn a_file_in_an_output_path_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("out.txt");
+        std::fs::write(&file, "").unwrap();
+        let nested = dir.path().join("new/deeper");
+        create_dir(&nested).unwrap();
+        assert!(nested.is_dir());
+        let err = write_atomic(&file.join("sub/res.txt"), b"x").unwrap_err().to_string();
+        assert_eq!(err, format!("{}: a file, not a folder", file.display()));
     }
 
     #[test]
