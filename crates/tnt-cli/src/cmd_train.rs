@@ -49,7 +49,8 @@ pub struct TrainArgs {
     #[arg(long, default_value = "second-half", value_parser = FrameSel::parse)]
     pub val_frames: FrameSel,
     /// Validate on these benchmark roots or sequence folders (their --val-frames) instead of the
-    /// training data's, e.g. a sequence held out of training (TrackletNet without appearance rows).
+    /// training data's, e.g. a sequence held out of training (location models: TrackletNet
+    /// without appearance rows, or `linear`).
     #[arg(long, num_args = 1..)]
     pub val_data: Vec<PathBuf>,
     /// Optimiser steps.
@@ -168,6 +169,23 @@ pub(crate) struct SeqData {
 /// Reads every sequence's ground truth and detections (`--det`, scores normalised as `cfg` says).
 fn load(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Vec<SeqData>> {
     load_roots(&a.data, a, cfg)
+}
+
+/// What the validation reads: `--val-frames`, and the `--val-data` sequences (`val`) if given.
+fn val_label(a: &TrainArgs, val: &[SeqData]) -> String {
+    if a.val_data.is_empty() {
+        return a.val_frames.to_string();
+    }
+    let names: Vec<&str> = val.iter().map(|s| s.seq.name()).collect();
+    format!("{} of {}", a.val_frames, names.join(", "))
+}
+
+/// The `--val-data` sequences, if any were given.
+fn load_val_data(a: &TrainArgs, cfg: &tnt_track::TrackerConfig) -> Result<Option<Vec<SeqData>>> {
+    if a.val_data.is_empty() {
+        return Ok(None);
+    }
+    load_roots(&a.val_data, a, cfg).map(Some)
 }
 
 /// [`load`] for the sequences of `roots`.
@@ -318,10 +336,13 @@ fn edge_matrix<const N: usize>(
 type Baseline<'a, const N: usize> = (&'a str, &'a dyn Fn(&[f64; N]) -> f64);
 
 /// Fits a class-balanced logistic edge model (`what`) with the link prior on the edges of
-/// `--frames` and reports it, and `baseline` if given, on those and on the `--val-frames` edges.
+/// `--frames` of `data` and reports it, and `baseline` if given, on those and on the edges of
+/// `--val-frames` of `val`.
+#[allow(clippy::too_many_arguments)]
 fn fit_edge_model<const N: usize>(
     a: &TrainArgs,
     data: &[SeqData],
+    val: &[SeqData],
     cfg: &tnt_track::TrackerConfig,
     what: &str,
     feat: impl Fn(&EdgeRound, usize, usize) -> [f64; N],
@@ -336,11 +357,12 @@ fn fit_edge_model<const N: usize>(
         a.edge_rounds
     );
     let (model, x, y) = fit_pool(&pool, &feat, a.l2, a.link_prior)?;
-    let val = edge_pool(data, cfg, a.val_frames, 1, a.seed)?;
+    let val_data = val;
+    let val = edge_pool(val_data, cfg, a.val_frames, 1, a.seed)?;
     let (vx, vy) = edge_matrix(&val, &feat);
     for (set, x, y) in [
         ("train edges".to_string(), &x, &y),
-        (format!("val edges ({})", a.val_frames), &vx, &vy),
+        (format!("val edges ({})", val_label(a, val_data)), &vx, &vy),
     ] {
         match baseline {
             Some((name, base)) => {
@@ -453,9 +475,11 @@ fn report_edges<const N: usize>(
 /// `tnt train --arch linear`: fits the logistic edge model on the tracker's own first-half edges.
 fn run_linear(a: &TrainArgs, cfg: &tnt_track::TrackerConfig, data: &[SeqData]) -> Result<()> {
     let t0 = Instant::now();
+    let held_out = load_val_data(a, cfg)?;
     let model = fit_edge_model(
         a,
         data,
+        held_out.as_deref().unwrap_or(data),
         cfg,
         "linear edge model",
         |r, i, j| linear_features(r, i, j, cfg, a.jitter_power),
@@ -493,6 +517,7 @@ fn run_appearance(
     let base = crate::nn::linear_model(a.base_model.as_deref(), crate::settings::Preset::Default)?;
     let model = fit_edge_model(
         a,
+        &data,
         &data,
         cfg,
         "appearance edge model",
@@ -732,10 +757,8 @@ fn check_args(a: &TrainArgs) -> Result<()> {
             bail!("--{name} {v}: expected a whole number >= {least}");
         }
     }
-    if !a.val_data.is_empty()
-        && (a.appearance_rows > 0 || !matches!(a.arch.as_str(), "fast" | "paper"))
-    {
-        bail!("--val-data validates TrackletNet without appearance rows (--arch fast or paper)");
+    if !a.val_data.is_empty() && (a.appearance_rows > 0 || a.arch == "appearance") {
+        bail!("--val-data validates location models only (TrackletNet without appearance rows, or --arch linear)");
     }
     if matches!(a.arch.as_str(), "linear" | "appearance")
         && (a.eval_every.is_some() || a.curve.is_some() || a.plot.is_some())
@@ -806,11 +829,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     } else {
         None
     };
-    let held_out = if a.val_data.is_empty() {
-        None
-    } else {
-        Some(load_roots(&a.val_data, &a, &cfg)?)
-    };
+    let held_out = load_val_data(&a, &cfg)?;
     let val_data = held_out.as_deref().unwrap_or(&data);
     let train = sequences(&data, a.frames, usize::MAX)?;
     let val = sequences(val_data, a.val_frames, 1)?;
@@ -877,17 +896,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     // The training curve, and the steps' summed loss and accuracy since its last point.
     let mut curve: Vec<CurvePoint> = Vec::new();
     let (mut sum_loss, mut sum_acc, mut since) = (0.0f64, 0.0f64, 0usize);
-    let on = match &held_out {
-        Some(h) => format!(
-            "{} of {}",
-            a.val_frames,
-            h.iter()
-                .map(|s| s.seq.name())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-        None => a.val_frames.to_string(),
-    };
+    let on = val_label(&a, val_data);
     let caption = format!(
         "tnt train --arch {}: {} steps of {} pairs, seed {}, validation on {on}",
         a.arch, a.steps, a.batch, a.seed

@@ -585,13 +585,28 @@ fn training_curve_rows_held_out_validation_and_unwritable_outputs() {
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
         assert!(o.status.success(), "{err}");
-        let at = err.find("val edges (").expect("a validation line") + 11;
-        err[at..].split(')').next().unwrap().to_string()
+        // The number of validation edges: `val edges (N) loss ...` from TrackletNet,
+        // `val edges (FRAMES): N edges, ...` from the linear model.
+        let line = err
+            .lines()
+            .find(|l| l.contains("val edges ("))
+            .expect("a validation line");
+        let after = &line[line.find("val edges (").unwrap() + 11..];
+        match after.split_once("): ") {
+            Some((_, rest)) => rest.split(' ').next().unwrap().to_string(),
+            None => after.split(')').next().unwrap().to_string(),
+        }
     };
     let own = val_edges(&other, &[]);
     let held_out = val_edges(&root, &["--val-data", other.to_str().unwrap()]);
     assert_eq!(held_out, own);
     assert_ne!(val_edges(&root, &[]), own);
+    // The linear model reports its fit on them too.
+    let lin = ["--arch", "linear", "--edge-rounds", "1"];
+    let own = val_edges(&other, &lin);
+    let with = [&lin[..], &["--val-data", other.to_str().unwrap()]].concat();
+    assert_eq!(val_edges(&root, &with), own);
+    assert_ne!(val_edges(&root, &lin), own);
     // An output that cannot be written stops the run before any training, naming it.
     let blocker = dir.path().join("a-file");
     std::fs::write(&blocker, "").unwrap();

@@ -498,7 +498,9 @@ mod tests {
         let nested = dir.path().join("new/deeper");
         create_dir(&nested).unwrap();
         assert!(nested.is_dir());
-        let err = write_atomic(&file.join("sub/res.txt"), b"x").unwrap_err().to_string();
+        let err = write_atomic(&file.join("sub/res.txt"), b"x")
+            .unwrap_err()
+            .to_string();
         assert_eq!(err, format!("{}: a file, not a folder", file.display()));
     }
 
