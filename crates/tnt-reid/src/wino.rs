@@ -38,8 +38,39 @@ const G: [[f64; 3]; 4] = [
     [0.0, 0.0, 1.0],
 ];
 
+/// The transformed kernels `U = G g G^T` (`gm`: the transform's `S` rows) of the 3x3 stride-1
+/// convolution `c`, laid out `u[(xi * cout + o) * cin + ci]` for the `S * S` positions `xi`, or
+/// `None` unless its input channels are a multiple of `cin_step` and its output channels of
+/// `cout_step`.
+pub(crate) fn transform_kernels<const S: usize>(
+    c: &ConvWeights,
+    gm: &[[f64; 3]; S],
+    cin_step: usize,
+    cout_step: usize,
+) -> Option<Vec<f64>> {
+    let s = c.spec;
+    if s.k != 3
+        || s.stride != 1
+        || !s.cin.is_multiple_of(cin_step)
+        || !s.cout.is_multiple_of(cout_step)
+    {
+        return None;
+    }
+    let (cin, cout) = (s.cin, s.cout);
+    let mut u = vec![0.0f64; S * S * cout * cin];
+    for o in 0..cout {
+        for ci in 0..cin {
+            let g: [f64; 9] = std::array::from_fn(|k| c.weight[(o * cin + ci) * 9 + k] as f64);
+            for (xi, v) in transform_kernel(&g, gm).into_iter().enumerate() {
+                u[(xi * cout + o) * cin + ci] = v;
+            }
+        }
+    }
+    Some(u)
+}
+
 /// The transformed 3x3 kernel `U = G g G^T` for a transform `G` of `S` rows, row-major `S x S`.
-pub(crate) fn transform_kernel<const S: usize>(g: &[f64; 9], gm: &[[f64; 3]; S]) -> Vec<f64> {
+fn transform_kernel<const S: usize>(g: &[f64; 9], gm: &[[f64; 3]; S]) -> Vec<f64> {
     let t: Vec<[f64; 3]> = gm
         .iter()
         .map(|gi| std::array::from_fn(|j| (0..3).map(|k| gi[k] * g[k * 3 + j]).sum()))
@@ -57,24 +88,8 @@ impl Wino {
     /// Packs `c` for Winograd, or `None` when it is not a 3x3 stride-1 convolution whose input
     /// channels are a multiple of 16 and output channels a multiple of [`NR`].
     pub(crate) fn new(c: &ConvWeights) -> Option<Wino> {
-        let s = c.spec;
-        if s.k != 3 || s.stride != 1 || !s.cin.is_multiple_of(16) || !s.cout.is_multiple_of(NR) {
-            return None;
-        }
-        let (cin, cout) = (s.cin, s.cout);
-        // u[(xi * cout + o) * cin + ci]
-        let mut u = vec![0.0f64; 16 * cout * cin];
-        for o in 0..cout {
-            for ci in 0..cin {
-                let mut g = [0.0f64; 9];
-                for (t, v) in g.iter_mut().enumerate() {
-                    *v = c.weight[(o * cin + ci) * 9 + t] as f64;
-                }
-                for (xi, v) in transform_kernel(&g, &G).into_iter().enumerate() {
-                    u[(xi * cout + o) * cin + ci] = v;
-                }
-            }
-        }
+        let u = transform_kernels(c, &G, 16, NR)?;
+        let (cin, cout) = (c.spec.cin, c.spec.cout);
         // Per position and channel, as the direct path, against transformed inputs of at most
         // V_MAX.
         let scale: Vec<f32> = u

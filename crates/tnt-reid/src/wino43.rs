@@ -10,7 +10,7 @@
 use crate::fast::{Act, Aligned};
 use crate::fast32::{kernel, MR, NR};
 use crate::weights::ConvWeights;
-use crate::wino::{gemm_tasks, transform_inputs, transform_kernel};
+use crate::wino::{gemm_tasks, transform_inputs, transform_kernels};
 
 /// Positions of a transformed tile (6 x 6).
 const P: usize = 36;
@@ -38,22 +38,16 @@ impl Wino43 {
     /// Packs `c` for Winograd, or `None` when it is not a 3x3 stride-1 convolution whose input
     /// channels are a multiple of 8 and output channels a multiple of [`NR`].
     pub(crate) fn new(c: &ConvWeights) -> Option<Wino43> {
-        let s = c.spec;
-        if s.k != 3 || s.stride != 1 || !s.cin.is_multiple_of(8) || !s.cout.is_multiple_of(NR) {
-            return None;
-        }
-        let (cin, cout) = (s.cin, s.cout);
+        let u = transform_kernels(c, &G, 8, NR)?;
+        let (cin, cout) = (c.spec.cin, c.spec.cout);
         let tiles = cout / NR;
         let mut w = vec![0.0f32; P * cout * cin];
-        for o in 0..cout {
-            let (t, j) = (o / NR, o % NR);
-            for ci in 0..cin {
-                let mut g = [0.0f64; 9];
-                for (k, v) in g.iter_mut().enumerate() {
-                    *v = c.weight[(o * cin + ci) * 9 + k] as f64;
-                }
-                for (xi, v) in transform_kernel(&g, &G).into_iter().enumerate() {
-                    w[((xi * tiles + t) * cin + ci) * NR + j] = v as f32;
+        for xi in 0..P {
+            for o in 0..cout {
+                let (t, j) = (o / NR, o % NR);
+                for ci in 0..cin {
+                    w[((xi * tiles + t) * cin + ci) * NR + j] =
+                        u[(xi * cout + o) * cin + ci] as f32;
                 }
             }
         }
