@@ -182,12 +182,7 @@ pub fn make_sequence(a: &ImportArgs) -> Result<String> {
     if name.trim().is_empty() || name.contains(['\n', '\r']) {
         bail!("--name `{name}`: a sequence name must be one non-empty line");
     }
-    let parent = a
-        .out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."))
-        .to_path_buf();
+    let parent = tnt_mot::records::folder_of(&a.out).to_path_buf();
     tnt_mot::records::create_dir(&parent)?;
     let tmp: PathBuf = parent.join(format!(".{name}.import-{}.tmp", std::process::id()));
     if tmp.exists() {

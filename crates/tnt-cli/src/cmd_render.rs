@@ -165,10 +165,7 @@ fn is_video(p: &Path) -> bool {
 }
 
 fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let parent = tnt_mot::records::folder_of(out);
     tnt_mot::records::create_dir(parent)?;
     let name = out
         .file_name()

@@ -337,12 +337,11 @@ type Baseline<'a, const N: usize> = (&'a str, &'a dyn Fn(&[f64; N]) -> f64);
 
 /// Fits a class-balanced logistic edge model (`what`) with the link prior on the edges of
 /// `--frames` of `data` and reports it, and `baseline` if given, on those and on the edges of
-/// `--val-frames` of `val`.
-#[allow(clippy::too_many_arguments)]
+/// `--val-frames` of `val_data`.
 fn fit_edge_model<const N: usize>(
     a: &TrainArgs,
     data: &[SeqData],
-    val: &[SeqData],
+    val_data: &[SeqData],
     cfg: &tnt_track::TrackerConfig,
     what: &str,
     feat: impl Fn(&EdgeRound, usize, usize) -> [f64; N],
@@ -357,7 +356,6 @@ fn fit_edge_model<const N: usize>(
         a.edge_rounds
     );
     let (model, x, y) = fit_pool(&pool, &feat, a.l2, a.link_prior)?;
-    let val_data = val;
     let val = edge_pool(val_data, cfg, a.val_frames, 1, a.seed)?;
     let (vx, vy) = edge_matrix(&val, &feat);
     for (set, x, y) in [
@@ -775,11 +773,8 @@ fn check_args(a: &TrainArgs) -> Result<()> {
 /// Makes sure `path` can be written (its folder created if missing) before any training time is
 /// spent: a model or curve that cannot be saved should stop the run at once, not after it.
 fn check_writable(path: &std::path::Path) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    tnt_mot::records::create_dir(&dir)
+    let dir = tnt_mot::records::folder_of(path);
+    tnt_mot::records::create_dir(dir)
         .with_context(|| format!("{}: cannot create its folder", path.display()))?;
     if path.is_dir() {
         bail!("{}: is a folder, expected a file name", path.display());

@@ -390,6 +390,13 @@ pub fn write_tracks(path: &Path, records: &[TrackRecord]) -> Result<()> {
     write_atomic(path, format_tracks(records).as_bytes())
 }
 
+/// The folder that `path` lies in (`.` for a bare file name).
+pub fn folder_of(path: &Path) -> &Path {
+    path.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
 /// Creates the folder `dir` and its parents. When a part of the path is a file, the error names
 /// that part (`out.txt: a file, not a folder`) instead of the system's "File exists".
 pub fn create_dir(dir: &Path) -> Result<()> {
@@ -418,10 +425,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         }
         _ => path,
     };
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
+    let dir = folder_of(path).to_path_buf();
     create_dir(&dir)?;
     let name = path
         .file_name()
