@@ -49,8 +49,8 @@ pub struct TrainArgs {
     #[arg(long, default_value = "second-half", value_parser = FrameSel::parse)]
     pub val_frames: FrameSel,
     /// Validate on these benchmark roots or sequence folders (their --val-frames) instead of the
-    /// training data's, e.g. a sequence held out of training (location models: TrackletNet
-    /// without appearance rows, or `linear`).
+    /// training data's, e.g. a sequence held out of training. Appearance models (`appearance`,
+    /// --appearance-rows) need frame images there: they validate on real embeddings only.
     #[arg(long, num_args = 1..)]
     pub val_data: Vec<PathBuf>,
     /// Optimiser steps.
@@ -453,6 +453,10 @@ fn report_edges<const N: usize>(
     y: &[u8],
     logit: &dyn Fn(&[f64; N]) -> f64,
 ) {
+    if y.is_empty() {
+        eprintln!("{name}: no edges");
+        return;
+    }
     let probs: Vec<f32> = x
         .iter()
         .map(|r| (1.0 / (1.0 + (-logit(r)).exp())) as f32)
@@ -503,20 +507,25 @@ fn run_appearance(
 ) -> Result<()> {
     use tnt_track::appearance::{app_features, stack_features, STACK_FEATURES};
     let t0 = Instant::now();
+    let mut held_out = load_val_data(a, cfg)?;
+    need_images(held_out.as_deref())?;
     let seqs: Vec<tnt_mot::SeqDir> = data.iter().map(|d| d.seq.clone()).collect();
     let app = a
         .app
         .setup(&seqs)?
         .context("--arch appearance needs sequences with frame images and a re-ID model")?;
     for d in data.iter_mut() {
-        d.emb = app.sequence(&d.seq, &d.seq.dir.join(&a.det), &d.dets, None)?;
+        d.emb = embed(a, &app, d, false, &read_frames(a, false))?;
     }
     data.retain(|d| d.emb.is_some());
+    if let Some(val) = held_out.as_mut() {
+        embed_held_out(a, &app, val)?;
+    }
     let base = crate::nn::linear_model(a.base_model.as_deref(), crate::settings::Preset::Default)?;
     let model = fit_edge_model(
         a,
         &data,
-        &data,
+        held_out.as_deref().unwrap_or(&data),
         cfg,
         "appearance edge model",
         |r, i, j| {
@@ -539,24 +548,35 @@ fn run_appearance(
     save_linear(&a.out, &model, &STACK_FEATURES, t0)
 }
 
-/// Embeds every sequence's detections and gt boxes, fits the whitened PCA to `d` rows on the
-/// training frames' gt boxes (none with --raw-appearance-rows), and attaches the rows (also in
-/// noisy variants with --appearance-noise). Sequences without frame images are dropped or, with
-/// --simulate-appearance, given simulated rows. Returns the projection to store in the model.
-fn attach_appearance(
+/// The frames whose embeddings an appearance model reads, of a training sequence (`held_out`
+/// false: --frames, and --val-frames unless --val-data gives other sequences) or of a --val-data
+/// sequence (--val-frames).
+fn read_frames(a: &TrainArgs, held_out: bool) -> Vec<FrameSel> {
+    match (held_out, a.val_data.is_empty()) {
+        (true, _) => vec![a.val_frames],
+        (false, true) => vec![a.frames, a.val_frames],
+        (false, false) => vec![a.frames],
+    }
+}
+
+/// The re-ID embeddings of a sequence's detections (`gt` false) or gt boxes (`gt` true) in the
+/// frames `sels`, zeros elsewhere: only the rows an appearance model reads are computed. `None`
+/// without frame images.
+fn embed(
     a: &TrainArgs,
-    data: &mut Vec<SeqData>,
-    d: usize,
-) -> Result<Option<tnt_nn::Projection>> {
-    use tnt_track::appearance::{pca, Embeddings};
-    let seqs: Vec<tnt_mot::SeqDir> = data.iter().map(|s| s.seq.clone()).collect();
-    let app = a.app.setup(&seqs)?.context(
-        "--appearance-rows needs sequences with frame images and a re-ID model (--reid-model)",
-    )?;
-    let mut gt_emb = Vec::new();
-    for s in data.iter_mut() {
-        s.emb = app.sequence(&s.seq, &s.seq.dir.join(&a.det), &s.dets, None)?;
-        let boxes: Vec<tnt_mot::Detection> =
+    app: &crate::appearance::Appearance,
+    s: &SeqData,
+    gt: bool,
+    sels: &[FrameSel],
+) -> Result<Option<tnt_track::appearance::Embeddings>> {
+    let ranges = sels
+        .iter()
+        .map(|f| f.resolve(s.len))
+        .collect::<Result<Vec<_>, _>>()?;
+    let wanted = |f: u32| ranges.iter().any(|&(lo, hi)| (lo..=hi).contains(&f));
+    let boxes: Vec<tnt_mot::Detection>;
+    let (path, dets) = if gt {
+        boxes =
             s.gt.iter()
                 .map(|r| tnt_mot::Detection {
                     frame: r.frame,
@@ -564,7 +584,67 @@ fn attach_appearance(
                     score: 1.0,
                 })
                 .collect();
-        gt_emb.push(app.sequence(&s.seq, &s.seq.gt_path(), &boxes, None)?);
+        (s.seq.gt_path(), &boxes[..])
+    } else {
+        (s.seq.dir.join(&a.det), &s.dets[..])
+    };
+    let needed: Vec<bool> = dets.iter().map(|d| wanted(d.frame)).collect();
+    app.sequence(&s.seq, &path, dets, Some(&needed))
+}
+
+/// The `--val-data` sequences' detection embeddings (their --val-frames), for an appearance
+/// model: it validates on real embeddings only, so a sequence without frame images is an error
+/// that names it.
+fn embed_held_out(
+    a: &TrainArgs,
+    app: &crate::appearance::Appearance,
+    val: &mut [SeqData],
+) -> Result<()> {
+    for s in val.iter_mut() {
+        s.emb = embed(a, app, s, false, &read_frames(a, true))?;
+        s.emb.as_ref().context("checked by need_images")?;
+    }
+    Ok(())
+}
+
+/// Stops an appearance model's training before any work when a `--val-data` sequence has no frame
+/// images, naming it: it validates on real embeddings only.
+fn need_images(val: Option<&[SeqData]>) -> Result<()> {
+    for s in val.unwrap_or_default() {
+        if !tnt_reid::has_images(&s.seq) {
+            bail!(
+                "--val-data {}: no frame images (img1/); an appearance model validates on real \
+                 embeddings only",
+                s.seq.dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Embeds every sequence's detections and gt boxes, fits the whitened PCA to `d` rows on the
+/// training frames' gt boxes (none with --raw-appearance-rows), and attaches the rows (also in
+/// noisy variants with --appearance-noise). Sequences without frame images are dropped or, with
+/// --simulate-appearance, given simulated rows. The `held_out` (--val-data) sequences get their
+/// clean rows through the same projection, and must have frame images. Returns the projection
+/// to store in the model.
+fn attach_appearance(
+    a: &TrainArgs,
+    data: &mut Vec<SeqData>,
+    held_out: Option<&mut [SeqData]>,
+    d: usize,
+) -> Result<Option<tnt_nn::Projection>> {
+    use tnt_track::appearance::{pca, Embeddings};
+    need_images(held_out.as_deref())?;
+    let seqs: Vec<tnt_mot::SeqDir> = data.iter().map(|s| s.seq.clone()).collect();
+    let app = a.app.setup(&seqs)?.context(
+        "--appearance-rows needs sequences with frame images and a re-ID model (--reid-model)",
+    )?;
+    let mut gt_emb = Vec::new();
+    let frames = read_frames(a, false);
+    for s in data.iter_mut() {
+        s.emb = embed(a, &app, s, false, &frames)?;
+        gt_emb.push(embed(a, &app, s, true, &frames)?);
     }
     let (mut real, mut other) = (Vec::new(), Vec::new());
     let mut real_emb = Vec::new();
@@ -646,6 +726,19 @@ fn attach_appearance(
     if !other.is_empty() {
         simulate_rows(a, data, &mut other, &mut rng)?;
         data.extend(other);
+    }
+    if let Some(val) = held_out {
+        embed_held_out(a, &app, val)?;
+        for s in val.iter_mut() {
+            let gt = embed(a, &app, s, true, &read_frames(a, true))?
+                .context("embeddings of the gt boxes")?;
+            let det = s.emb.as_ref().context("embeddings present")?;
+            let rows = |x: &Embeddings| {
+                crate::nn::rows_through(proj.as_ref(), d, x).map_err(anyhow::Error::msg)
+            };
+            s.gt_rows = vec![rows(&gt)?];
+            s.det_rows = vec![rows(det)?];
+        }
     }
     Ok(proj)
 }
@@ -755,9 +848,6 @@ fn check_args(a: &TrainArgs) -> Result<()> {
             bail!("--{name} {v}: expected a whole number >= {least}");
         }
     }
-    if !a.val_data.is_empty() && (a.appearance_rows > 0 || a.arch == "appearance") {
-        bail!("--val-data validates location models only (TrackletNet without appearance rows, or --arch linear)");
-    }
     if matches!(a.arch.as_str(), "linear" | "appearance")
         && (a.eval_every.is_some() || a.curve.is_some() || a.plot.is_some())
     {
@@ -815,8 +905,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
     net.link_prior = a.link_prior;
     net.validate()?;
     let mut data = load(&a, &cfg)?;
+    let mut held_out = load_val_data(&a, &cfg)?;
     let projection = if d > 0 {
-        let p = attach_appearance(&a, &mut data, d)?;
+        let p = attach_appearance(&a, &mut data, held_out.as_deref_mut(), d)?;
         if p.is_some() {
             net = net.with_projection(tnt_reid::DIM);
         }
@@ -824,7 +915,6 @@ pub fn run(a: TrainArgs) -> Result<()> {
     } else {
         None
     };
-    let held_out = load_val_data(&a, &cfg)?;
     let val_data = held_out.as_deref().unwrap_or(&data);
     let train = sequences(&data, a.frames, usize::MAX)?;
     let val = sequences(val_data, a.val_frames, 1)?;
@@ -842,6 +932,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
         val_edges.all(net.rows(), net.window, net.relative_rows),
         true,
     );
+    if val_edge_batch.b == 0 {
+        eprintln!(
+            "note: the tracker makes no graph edges in {}; only the validation pairs are scored",
+            val_label(&a, val_data)
+        );
+    }
     if a.edges > 0.0 {
         let pool = edge_pool(&data, &cfg, a.frames, a.edge_rounds, a.seed)?;
         let (s, d) = pool.counts();
@@ -880,7 +976,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         a.steps,
         a.batch,
         val_batch.b,
-        a.val_frames
+        val_label(&a, val_data)
     );
     let bar = crate::report::progress(
         a.steps as u64,
@@ -912,11 +1008,13 @@ pub fn run(a: TrainArgs) -> Result<()> {
         if checkpoint || a.eval_every.is_some_and(|k| step % k == 0) {
             let (vl, va, probs) = trainer.try_evaluate(&val_batch)?;
             let auc = roc_auc(&probs, val_batch.labels.as_deref().unwrap_or_default());
-            let (el, ea, eprobs) = trainer.try_evaluate(&val_edge_batch)?;
-            let eauc = roc_auc(
-                &eprobs,
-                val_edge_batch.labels.as_deref().unwrap_or_default(),
-            );
+            let (el, ea, eauc) = if val_edge_batch.b == 0 {
+                (f32::NAN, f32::NAN, f64::NAN)
+            } else {
+                let (el, ea, eprobs) = trainer.try_evaluate(&val_edge_batch)?;
+                let labels = val_edge_batch.labels.as_deref().unwrap_or_default();
+                (el, ea, roc_auc(&eprobs, labels))
+            };
             curve.push(CurvePoint {
                 step,
                 lr,
@@ -942,9 +1040,16 @@ pub fn run(a: TrainArgs) -> Result<()> {
                 )
                 .with_context(|| format!("writing the training plot {}", p.display()))?;
             }
+            let edges = if val_edge_batch.b == 0 {
+                "val edges: none".to_string()
+            } else {
+                format!(
+                    "val edges ({}) loss {el:.4} acc {ea:.4} AUC {eauc:.4}",
+                    val_edge_batch.b
+                )
+            };
             let msg = format!(
-                "step {step}: train loss {ema_loss:.4} acc {ema_acc:.4} | val pairs loss {vl:.4} acc {va:.4} AUC {auc:.4} | val edges ({}) loss {el:.4} acc {ea:.4} AUC {eauc:.4} | {:.0} s",
-                val_edge_batch.b,
+                "step {step}: train loss {ema_loss:.4} acc {ema_acc:.4} | val pairs loss {vl:.4} acc {va:.4} AUC {auc:.4} | {edges} | {:.0} s",
                 t0.elapsed().as_secs_f64()
             );
             tracing::info!("{msg}");

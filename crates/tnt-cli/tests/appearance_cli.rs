@@ -218,3 +218,103 @@ fn train_with_appearance_rows_simulates_sequences_without_images() {
     );
     assert!(err.contains("need --appearance-rows"), "{err}");
 }
+
+#[test]
+fn appearance_models_validate_on_held_out_sequences_with_images() {
+    let pets = shared().join("MOT15/train/PETS09-S2L1");
+    let dir = tempfile::tempdir().unwrap();
+    let frames = ["--frames", "1..100", "--val-frames", "640..700"];
+    let fit = |arch: &str, extra: &[&str]| -> String {
+        let o = tnt()
+            .arg("-v")
+            .arg("train")
+            .arg(&pets)
+            .args(["--arch", arch, "--edge-rounds", "1"])
+            .args(frames)
+            .arg("--val-data")
+            .arg(&pets)
+            .args(extra)
+            .arg("--reid-model")
+            .arg(checkpoint())
+            .arg("--cache-dir")
+            .arg(dir.path().join("cache"))
+            .arg("--out")
+            .arg(dir.path().join(format!("{arch}.toml")))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        err
+    };
+    // The number of edges on the line that starts with `prefix`.
+    let edges = |err: &str, prefix: &str| -> usize {
+        let line = err
+            .lines()
+            .find(|l| l.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no `{prefix}` line in {err}"));
+        line[prefix.len()..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let app = fit("appearance", &[]);
+    let lin = fit("linear", &[]);
+    // The appearance model is scored on the held-out frames' tracker edges, the same edges the
+    // location model sees there.
+    let val = "val edges (640..=700 of PETS09-S2L1)";
+    let n = edges(&app, &format!("{val}, with appearance: "));
+    assert!(n > 5, "{app}");
+    assert_eq!(n, edges(&lin, &format!("{val}: ")), "{app}\n{lin}");
+    // Only the frames read were embedded: 1..100 and 640..700, not the 795 frames' 5,578 boxes.
+    let needed: usize = app
+        .lines()
+        .filter(|l| l.contains("embeddings") && l.contains("needed="))
+        .map(|l| {
+            let at = &l[l.find("needed=").unwrap() + 7..];
+            at.split(' ').next().unwrap().parse::<usize>().unwrap()
+        })
+        .sum();
+    assert!(needed > 500 && needed < 2000, "{app}");
+    // TrackletNet with appearance rows validates on a held-out sequence's real embeddings,
+    // through the training PCA; one without frame images stops the run before any embedding.
+    let real = shared().join("MOT17-mini/train/MOT17-05-FRCNN");
+    let held = shared().join("MOT17-mini/train/MOT17-09-FRCNN");
+    let rows = |val: &Path| {
+        tnt()
+            .arg("train")
+            .arg(&real)
+            .args([
+                "--appearance-rows",
+                "4",
+                "--frames",
+                "all",
+                "--val-frames",
+                "all",
+            ])
+            .args(["--val-pairs", "32", "--steps", "2", "--reid-model"])
+            .arg(checkpoint())
+            .arg("--cache-dir")
+            .arg(dir.path().join("cache"))
+            .arg("--val-data")
+            .arg(val)
+            .arg("--out")
+            .arg(dir.path().join("rows.safetensors"))
+            .output()
+            .unwrap()
+    };
+    let o = rows(&held);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("pairs from all of MOT17-09-FRCNN"), "{err}");
+    assert!(err.contains("val edges: none"), "{err}");
+    let o = rows(&shared().join("MOT17/train/MOT17-09-FRCNN"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("MOT17/train/MOT17-09-FRCNN: no frame images"),
+        "{err}"
+    );
+    assert!(!err.contains("whitened PCA"), "{err}");
+}
