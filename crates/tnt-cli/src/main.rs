@@ -120,6 +120,11 @@ fn main() -> std::process::ExitCode {
             tracing_subscriber::EnvFilter::try_from_env("TNT_LOG").unwrap_or_else(|_| level.into()),
         )
         .with_writer(std::io::stderr)
+        // Colours only on a terminal: logs sent to a file or a pipe stay plain text.
+        .with_ansi(
+            std::io::IsTerminal::is_terminal(&std::io::stderr())
+                && std::env::var_os("NO_COLOR").is_none(),
+        )
         .without_time()
         .init();
     if let Some(n) = cli.threads {
