@@ -30,6 +30,9 @@ Examples:
   tnt tune ../shared/data/MOT17/train --preset mot17 --grid max_gap=60,90,120
   # ... with intervals for each point's difference from the first (max_gap = 60):
   tnt tune ../shared/data/MOT17/train --preset mot17 --grid max_gap=60,90,120 --ci 2000
+  # ... and as a picture: the metrics against max_gap, a line per value of hold, with intervals:
+  tnt tune ../shared/data/MOT17/train --preset mot17 --grid max_gap=60,90,120 --grid hold=0,15 \
+    --ci 2000 --plot tune.svg
 
 Every combination of the --grid values is a point. The points are ranked by --rank over all the
 sequences combined (TrackEval's combination, as `tnt eval` prints it). Only --frames is tracked
@@ -107,6 +110,11 @@ pub struct TuneArgs {
     /// `tnt track --config` (written atomically).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Draw the points as SVG: HOTA, IDF1 and MOTA against the first --grid axis, one line per
+    /// combination of the others; with --ci, each point's paired interval of its difference from
+    /// the first point, about that point's value (written atomically).
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
     /// Also give intervals for every point's HOTA, IDF1 and MOTA, and for its difference from the
     /// first point, from this many resamples of blocks of frames redrawn within each sequence (a
     /// paired block bootstrap, as `tnt eval --bootstrap`).
@@ -413,6 +421,12 @@ pub fn run(a: TuneArgs) -> Result<()> {
             eprintln!("best by {}: {}", a.rank.metric(), pts[best].label());
         }
     }
+    if let Some(p) = &a.plot {
+        let svg = plot(&a, &axes, seqs.len(), &combined, intervals.as_ref());
+        tnt_mot::records::write_atomic(p, svg.as_bytes())
+            .with_context(|| format!("writing {}", p.display()))?;
+        eprintln!("wrote {}", p.display());
+    }
     if let Some(out) = &a.out {
         let text = best_toml(&a, &pts[best], seqs.len(), pts.len())?;
         tnt_mot::records::write_atomic(out, text.as_bytes())
@@ -466,6 +480,74 @@ fn best_point(combined: &[Metrics], rank: Rank) -> usize {
     (1..combined.len()).fold(0, |b, k| if score(k) > score(b) { k } else { b })
 }
 
+/// What was run: the sequences, frames, how the edge models were fitted, the points, the preset.
+fn headline(a: &TuneArgs, n_seqs: usize, n_points: usize) -> String {
+    let how = if a.refit {
+        "leave one sequence out (the linear edge model fitted on the others for each)"
+    } else {
+        "one edge model for all"
+    };
+    format!(
+        "tnt tune: {n_seqs} sequence{}, {}, {how}; {n_points} point{}, preset {}",
+        if n_seqs == 1 { "" } else { "s" },
+        a.frames,
+        if n_points == 1 { "" } else { "s" },
+        a.preset.name()
+    )
+}
+
+/// `tnt tune --plot`'s picture: the points' HOTA, IDF1 and MOTA against the first axis, a line
+/// per combination of the other axes, and with intervals each point's paired difference from
+/// the first point.
+fn plot(
+    a: &TuneArgs,
+    axes: &[Axis],
+    n_seqs: usize,
+    combined: &[Metrics],
+    intervals: Option<&Intervals>,
+) -> String {
+    let (x_name, x_values) = match axes.first() {
+        Some((k, vs)) => (Some(k.as_str()), vs.clone()),
+        None => (None, vec!["base".to_string()]),
+    };
+    let rest = axes.get(1..).unwrap_or_default();
+    let series: Vec<String> = points(rest)
+        .iter()
+        .map(|p| {
+            p.iter()
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect();
+    let values: Vec<[f64; 3]> = combined
+        .iter()
+        .map(|m| [value(m, "HOTA"), value(m, "IDF1"), value(m, "MOTA")])
+        .collect();
+    let bars: Option<Vec<[(f64, f64); 3]>> = intervals.map(|iv| {
+        (0..combined.len())
+            .map(|t| {
+                std::array::from_fn(|m| {
+                    let (v0, d) = (iv.points[0][m], iv.spreads[t].diff[m]);
+                    (100.0 * (v0 + d.lo), 100.0 * (v0 + d.hi))
+                })
+            })
+            .collect()
+    });
+    let mut caption = headline(a, n_seqs, combined.len());
+    if let Some(iv) = intervals {
+        caption = format!("{caption}\n{}", iv.caption().lines().next().unwrap_or(""));
+    }
+    crate::tune_plot::to_svg(&crate::tune_plot::TunePlot {
+        x_name,
+        x_values: &x_values,
+        series: &series,
+        values: &values,
+        bars: bars.as_deref(),
+        caption: &caption,
+    })
+}
+
 /// The table of points: one column per axis, then HOTA, IDF1, MOTA and IDSW of all sequences
 /// combined (and of each sequence with --per-seq), and the best point.
 fn report(
@@ -479,21 +561,7 @@ fn report(
 ) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
-    let how = if a.refit {
-        "leave one sequence out (the linear edge model fitted on the others for each)"
-    } else {
-        "one edge model for all"
-    };
-    let _ = writeln!(
-        out,
-        "tnt tune: {} sequence{}, {}, {how}; {} point{}, preset {}",
-        seqs.len(),
-        if seqs.len() == 1 { "" } else { "s" },
-        a.frames,
-        pts.len(),
-        if pts.len() == 1 { "" } else { "s" },
-        a.preset.name()
-    );
+    let _ = writeln!(out, "{}", headline(a, seqs.len(), pts.len()));
     let widths: Vec<usize> = axes
         .iter()
         .map(|(k, vs)| vs.iter().map(|v| v.len()).max().unwrap_or(0).max(k.len()) + 2)

@@ -22,6 +22,7 @@ mod plot;
 mod report;
 mod settings;
 mod trackeval_files;
+mod tune_plot;
 
 use clap::{Parser, Subcommand};
 

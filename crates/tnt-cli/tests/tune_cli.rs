@@ -266,3 +266,62 @@ fn intervals_name_their_draws_and_differences_are_taken_from_the_first_point() {
         assert!(e.contains(says), "{args:?}: {e}");
     }
 }
+
+#[test]
+fn the_plot_draws_every_point_with_its_interval() {
+    let root = shared().join("MOT17/train");
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("pics/tune.svg");
+    let out = success_stdout(
+        tnt()
+            .arg("tune")
+            .arg(&root)
+            .args(["--seqs", "MOT17-02-FRCNN,MOT17-09-FRCNN"])
+            .args([
+                "--grid",
+                "max_gap=45,90",
+                "--grid",
+                "hold=0,15",
+                "--ci",
+                "100",
+            ])
+            .arg("--plot")
+            .arg(&svg),
+    );
+    let pic = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        pic.starts_with("<svg") && pic.ends_with("</svg>\n"),
+        "{pic}"
+    );
+    // Four points in each of the three panels, a line per value of `hold`, and a bar (three
+    // lines) at each point but the first.
+    assert_eq!(pic.matches("<circle").count(), 12, "{pic}");
+    assert!(
+        pic.contains(">hold = 0<") && pic.contains(">hold = 15<"),
+        "{pic}"
+    );
+    assert_eq!(
+        pic.matches(r#"stroke-width="1"/><line"#).count(),
+        9,
+        "{pic}"
+    );
+    assert!(pic.contains("bootstrap: 100 resamples"), "{pic}");
+    // The legend's best point of `hold = 15` is the table's.
+    let hota = |mg: &str| -> String {
+        let l = out
+            .lines()
+            .find(|l| l.split_whitespace().take(2).eq([mg, "15"]))
+            .unwrap_or_else(|| panic!("{out}"));
+        l.split_whitespace().nth(2).unwrap().to_string()
+    };
+    let (h45, h90) = (hota("45"), hota("90"));
+    let (at, best) = if h90.parse::<f64>().unwrap() > h45.parse::<f64>().unwrap() {
+        ("90", h90)
+    } else {
+        ("45", h45)
+    };
+    assert!(
+        pic.contains(&format!("best HOTA at {at}: {best} /")),
+        "{out}\n{pic}"
+    );
+}
