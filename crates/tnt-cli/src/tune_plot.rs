@@ -215,7 +215,7 @@ mod tests {
         });
         // One bar of three lines per panel (the second point), a dashed reference per panel.
         assert_eq!(svg.matches(r#"stroke-width="1"/><line"#).count(), 3);
-        assert_eq!(svg.matches("stroke-dasharray").count(), 3 + 0);
+        assert_eq!(svg.matches("stroke-dasharray").count(), 3);
         assert!(svg.contains("the first point (dashed)"));
         assert!(svg.contains(">the grid<"));
     }
