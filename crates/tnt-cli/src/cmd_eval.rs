@@ -18,6 +18,7 @@ Examples:
   tnt eval --gt PETS09-S2L1/gt/gt.txt --tracker result.txt     # one sequence, files as py-motmetrics takes them
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --protocol motmetrics   # py-motmetrics' numbers
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --trackeval-out results  # TrackEval's files
+  tnt eval --gt ../shared/data/MOT17/train --tracker out/a --timeline pics  # pics/a/<SEQ>.svg: identities kept and lost
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --tracker out/b --frames second-half \\
     --bootstrap 2000   # 95% intervals, and b's difference from a
 
@@ -69,6 +70,12 @@ pub struct EvalArgs {
     /// pedestrian_detailed.csv, as TrackEval 1.3.0 writes them (for scripts that read them).
     #[arg(long, value_name = "DIR")]
     pub trackeval_out: Option<PathBuf>,
+    /// Also draw where identities are kept and lost, as `DIR/<TRACKER>/<SEQ>.svg`: each gt identity
+    /// a row over the frames, green where the tracker identity the IDF1 matching gives it covers
+    /// it, orange where only another one does, grey where it is missed, black ticks at identity
+    /// switches.
+    #[arg(long, value_name = "DIR")]
+    pub timeline: Option<PathBuf>,
     /// Write the output to this file (atomically) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -175,10 +182,15 @@ pub fn run(a: EvalArgs) -> Result<()> {
         indicatif::ProgressBar::hidden()
     };
     if a.protocol == Protocol::Motmetrics {
-        if a.per_alpha || a.plot.is_some() || a.trackeval_out.is_some() || a.benchmark.is_some() {
+        if a.per_alpha
+            || a.plot.is_some()
+            || a.trackeval_out.is_some()
+            || a.timeline.is_some()
+            || a.benchmark.is_some()
+        {
             bail!(
-                "--per-alpha, --plot, --trackeval-out and --benchmark belong to the TrackEval \
-                 protocol; py-motmetrics has no HOTA and no benchmark preprocessing"
+                "--per-alpha, --plot, --trackeval-out, --timeline and --benchmark belong to the \
+                 TrackEval protocol; py-motmetrics has no HOTA and no benchmark preprocessing"
             );
         }
         let results = tnt_mot::eval::evaluate_motmetrics(&gts, &a.tracker, &opts, &|| bar.inc(1))?;
@@ -242,6 +254,25 @@ pub fn run(a: EvalArgs) -> Result<()> {
         );
         tnt_mot::records::write_atomic(p, crate::plot::to_svg(&results, &caption).as_bytes())?;
         eprintln!("wrote {}", p.display());
+    }
+    if let Some(dir) = &a.timeline {
+        crate::trackeval_files::distinct_names(&results, "the timelines")?;
+        let all = tnt_mot::eval::timelines(&gts, &a.tracker, &opts, &|| {})?;
+        for (r, per_seq) in results.iter().zip(all) {
+            for (gt, (tl, first, idf1)) in gts.iter().zip(per_seq) {
+                let name = gt.seq.name();
+                let p = dir.join(&r.tracker).join(format!("{name}.svg"));
+                let title = format!("{name}, {} ({})", r.tracker, a.frames);
+                let svg = crate::timeline_plot::to_svg(&tl, &title, first, idf1);
+                tnt_mot::records::write_atomic(&p, svg.as_bytes())
+                    .with_context(|| format!("writing {}", p.display()))?;
+            }
+            eprintln!(
+                "wrote {} identity timelines to {}",
+                gts.len(),
+                dir.join(&r.tracker).display()
+            );
+        }
     }
     if let Some(dir) = &a.trackeval_out {
         for p in crate::trackeval_files::write_all(dir, &results)? {

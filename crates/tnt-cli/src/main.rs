@@ -21,6 +21,7 @@ mod nn;
 mod plot;
 mod report;
 mod settings;
+mod timeline_plot;
 mod trackeval_files;
 mod tune_plot;
 

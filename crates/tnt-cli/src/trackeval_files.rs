@@ -191,19 +191,25 @@ pub fn detailed_csv(r: &TrackerResult) -> String {
     out
 }
 
-/// Writes `dir/<TRACKER>/pedestrian_summary.txt` and `pedestrian_detailed.csv` for every tracker
-/// (atomically); returns the files written. Two trackers of one name would overwrite each other's
-/// files, so they are refused.
-pub fn write_all(dir: &Path, results: &[TrackerResult]) -> Result<Vec<PathBuf>> {
+/// Refuses two trackers of one name, whose files (`what`) would go to one folder.
+pub(crate) fn distinct_names(results: &[TrackerResult], what: &str) -> Result<()> {
     let mut names: Vec<&str> = results.iter().map(|r| r.tracker.as_str()).collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
         bail!(
-            "two trackers are named `{}`: TrackEval's files go to one folder per tracker name, \
-             so give the result folders different names",
+            "two trackers are named `{}`: {what} go to one folder per tracker name, so give the \
+             result folders different names",
             w[0]
         );
     }
+    Ok(())
+}
+
+/// Writes `dir/<TRACKER>/pedestrian_summary.txt` and `pedestrian_detailed.csv` for every tracker
+/// (atomically); returns the files written. Two trackers of one name would overwrite each other's
+/// files, so they are refused.
+pub fn write_all(dir: &Path, results: &[TrackerResult]) -> Result<Vec<PathBuf>> {
+    distinct_names(results, "TrackEval's files")?;
     let mut written = Vec::new();
     for r in results {
         let folder = dir.join(&r.tracker);

@@ -476,3 +476,69 @@ fn bootstrap_intervals_are_paired_in_json_and_table() {
     assert!(e(&["--bootstrap", "100001"]).contains("in 1..=100000"));
     assert!(e(&["--bootstrap", "10", "--level", "1"]).contains("(0, 1)"));
 }
+
+#[test]
+fn identity_timelines_count_what_the_metrics_count() {
+    let fixtures =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tnt-mot/tests/data/trackers");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("timelines");
+    let v = json_output(
+        eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
+            .args([
+                "--seqs",
+                "MOT17-09-FRCNN,MOT17-13-FRCNN",
+                "--frames",
+                "second-half",
+            ])
+            .args(["--format", "json", "--timeline"])
+            .arg(&out),
+    );
+    for seq in ["MOT17-09-FRCNN", "MOT17-13-FRCNN"] {
+        let svg = std::fs::read_to_string(out.join("sort").join(format!("{seq}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.ends_with("</svg>\n"),
+            "{svg}"
+        );
+        let m = &v["sequences"][seq];
+        // The number after `label` in the picture's legend.
+        let count = |label: &str| -> i64 {
+            let at = svg.find(label).unwrap_or_else(|| panic!("{label}: {svg}")) + label.len();
+            svg[at..].split('<').next().unwrap().trim().parse().unwrap()
+        };
+        assert_eq!(
+            count("identity kept (IDTP):"),
+            m["IDTP"].as_i64().unwrap(),
+            "{seq}"
+        );
+        assert_eq!(
+            count("identity switch:"),
+            m["IDSW"].as_i64().unwrap(),
+            "{seq}"
+        );
+        let boxes = count("identity kept (IDTP):")
+            + count("covered under another identity:")
+            + count("missed:");
+        assert_eq!(
+            boxes,
+            m["IDTP"].as_i64().unwrap() + m["IDFN"].as_i64().unwrap()
+        );
+        let idf1 = format!("IDF1 {:.2}", 100.0 * m["IDF1"].as_f64().unwrap());
+        assert!(svg.contains(&idf1), "{idf1}: {svg}");
+        // The axis is in the sequence's own frame numbers: MOT17-09 has 525 frames, its second
+        // half starts at 263.
+        if seq == "MOT17-09-FRCNN" {
+            assert!(
+                svg.contains(">263</text>") && svg.contains(">525</text>"),
+                "{svg}"
+            );
+        }
+    }
+    // py-motmetrics' protocol has no such matching: refused.
+    let err = common::failure_stderr(
+        eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
+            .args(["--protocol", "motmetrics", "--timeline"])
+            .arg(&out),
+    );
+    assert!(err.contains("--timeline"), "{err}");
+}

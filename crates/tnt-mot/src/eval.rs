@@ -7,7 +7,8 @@ use rayon::prelude::*;
 
 use crate::benchmark::{FrameSel, SeqDir};
 use crate::error::{MotError, Result};
-use crate::metrics::{preprocess, Benchmark, Metrics};
+use crate::metrics::timeline::Timeline;
+use crate::metrics::{preprocess, Benchmark, Identity, Metrics, SeqData};
 use crate::motmetrics::MmCounts;
 use crate::records::{load_gt, load_tracks, GtLayout, GtRecord, TrackRecord};
 
@@ -114,6 +115,47 @@ fn decide_numbering(mode: Numbering, first: u32, last: u32, tracks: &[TrackRecor
     }
 }
 
+/// Preprocesses `gt`'s selected records `g` and the tracker's `trk` over `n` frames; an invalid
+/// record is named with the gt file.
+fn prepare(
+    gt: &GtSeq,
+    g: &[GtRecord],
+    trk: &[TrackRecord],
+    n: u32,
+    opts: &EvalOptions,
+) -> Result<SeqData> {
+    preprocess(g, trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
+        MotError::Invalid(m) => MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display())),
+        e => e,
+    })
+}
+
+/// One tracker file's identity timeline on one sequence ([`Timeline`]), with the original number
+/// of the first scored frame and the sequence's IDF1.
+pub fn timeline_sequence(
+    gt: &GtSeq,
+    tracker_file: &Path,
+    opts: &EvalOptions,
+) -> Result<(Timeline, u32, f64)> {
+    let (tracks, first, last) = load_selected(gt, tracker_file, opts)?;
+    let (g, trk, _) = select(gt, &tracks, tracker_file, opts, first, last)?;
+    let data = prepare(gt, &g, &trk, last - first + 1, opts)?;
+    Ok((Timeline::eval(&data), first, Identity::eval(&data).idf1))
+}
+
+/// [`timeline_sequence`] for every (tracker, sequence) pair, in parallel: per tracker in order,
+/// per sequence in order. `progress` is called once per finished pair.
+pub fn timelines(
+    gts: &[GtSeq],
+    trackers: &[PathBuf],
+    opts: &EvalOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<(Timeline, u32, f64)>>> {
+    score_pairs(gts, trackers, progress, |gt, file| {
+        timeline_sequence(gt, file, opts)
+    })
+}
+
 /// Scores one tracker file on one sequence.
 pub fn eval_sequence(gt: &GtSeq, tracker_file: &Path, opts: &EvalOptions) -> Result<SeqResult> {
     let (tracks, first, last) = load_selected(gt, tracker_file, opts)?;
@@ -143,14 +185,7 @@ pub fn eval_records(
     let (g, trk, numbering) = select(gt, tracks, tracker_file, opts, first, last)?;
     let n = last - first + 1;
     let score = |g: &[GtRecord], trk: &[TrackRecord], n: u32| -> Result<Metrics> {
-        let data =
-            preprocess(g, trk, n as usize, gt.benchmark(opts.benchmark)).map_err(|e| match e {
-                MotError::Invalid(m) => {
-                    MotError::Invalid(format!("{}: {m}", gt.seq.gt_path().display()))
-                }
-                e => e,
-            })?;
-        Ok(Metrics::eval(&data))
+        Ok(Metrics::eval(&prepare(gt, g, trk, n, opts)?))
     };
     let metrics = score(&g, &trk, n)?;
     let blocks = match opts.block_frames {

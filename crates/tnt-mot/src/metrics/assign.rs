@@ -23,28 +23,45 @@ impl Assigner {
 /// The largest total weight of one-to-one matches among the pairs `ends` (gt id in `0..ng`, tracker
 /// id in `0..nt`) weighted by `weight`: an exact assignment per connected component of the pairs.
 pub fn max_matched(ng: usize, nt: usize, ends: &[(usize, usize)], weight: &[f64]) -> f64 {
+    max_matching(ng, nt, ends, weight).0
+}
+
+/// [`max_matched`]'s total, and the indices into `ends` of the pairs that one optimal matching
+/// takes (ascending within each component).
+pub fn max_matching(
+    ng: usize,
+    nt: usize,
+    ends: &[(usize, usize)],
+    weight: &[f64],
+) -> (f64, Vec<usize>) {
     let mut assigner = Assigner::default();
     let mut score = Vec::new();
     let mut total = 0.0;
+    let mut chosen = Vec::new();
     for c in components(ng, nt, ends) {
         if let [k] = c.edges[..] {
             total += weight[k];
+            chosen.push(k);
             continue;
         }
         let nc = c.right.len();
         score.clear();
         score.resize(c.left.len() * nc, 0.0);
+        // The edge at each cell (a component holds each pair once), to name the chosen ones.
+        let mut edge_at = vec![usize::MAX; c.left.len() * nc];
         for (&k, &(r, col)) in c.edges.iter().zip(&c.local) {
             score[r * nc + col] = weight[k];
+            edge_at[r * nc + col] = k;
         }
         let (rows, cols) = assigner.maximize(c.left.len(), nc, &score);
-        total += rows
-            .iter()
-            .zip(&cols)
-            .map(|(&r, &col)| score[r * nc + col])
-            .sum::<f64>();
+        for (&r, &col) in rows.iter().zip(&cols) {
+            total += score[r * nc + col];
+            if edge_at[r * nc + col] != usize::MAX {
+                chosen.push(edge_at[r * nc + col]);
+            }
+        }
     }
-    total
+    (total, chosen)
 }
 
 /// One connected component of a bipartite graph, with its nodes numbered locally.

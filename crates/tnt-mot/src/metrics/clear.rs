@@ -59,6 +59,12 @@ const THRESHOLD: f64 = 0.5;
 impl Clear {
     /// Evaluates one preprocessed sequence.
     pub fn eval(d: &SeqData) -> Clear {
+        Clear::eval_with(d, |_, _, _| {})
+    }
+
+    /// [`Clear::eval`], calling `on_match(timestep, gt id, tracker id)` (relabelled ids) for every
+    /// match it counts, in time order.
+    pub fn eval_with(d: &SeqData, mut on_match: impl FnMut(usize, u32, u32)) -> Clear {
         let mut res = Clear::default();
         if d.num_tracker_dets == 0 {
             res.fn_ = d.num_gt_dets as i64;
@@ -130,6 +136,7 @@ impl Clear {
                     res.idsw += 1;
                 }
                 gt_matched[gi] += 1;
+                on_match(t, g[r], tj);
                 prev_tracker[gi] = tj;
                 prev_step[gi] = tj;
                 n += 1;

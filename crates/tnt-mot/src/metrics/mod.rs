@@ -9,6 +9,7 @@ pub mod numpy;
 pub mod pairs;
 pub mod preprocess;
 pub mod similarity;
+pub mod timeline;
 
 pub use clear::Clear;
 pub use count::Count;

@@ -67,6 +67,9 @@ pub struct SeqData {
     nz_off: Vec<usize>,
     gt_ids: Vec<u32>,
     trk_ids: Vec<u32>,
+    /// The original id of each relabelled gt id, and of each tracker id.
+    gt_labels: Vec<i64>,
+    trk_labels: Vec<i64>,
     /// Position `gt * trk_count + trk` in its timestep's block, and IoU, of every nonzero entry.
     nz_pos: Vec<u32>,
     nz_val: Vec<f64>,
@@ -84,6 +87,16 @@ pub struct Timestep<'a> {
 }
 
 impl SeqData {
+    /// The id in the gt file of relabelled gt id `g`.
+    pub fn gt_label(&self, g: usize) -> i64 {
+        self.gt_labels[g]
+    }
+
+    /// The id in the tracker file of relabelled tracker id `t`.
+    pub fn tracker_label(&self, t: usize) -> i64 {
+        self.trk_labels[t]
+    }
+
     /// The data of timestep `t` (0-based), its IoU block unpacked into `buf`.
     pub fn timestep<'a>(&'a self, t: usize, buf: &'a mut Vec<f64>) -> Timestep<'a> {
         let gt_ids = &self.gt_ids[self.gt_off[t]..self.gt_off[t + 1]];
@@ -114,8 +127,8 @@ fn frame_ranges<T>(v: &[T], n: usize, frame: impl Fn(&T) -> u32) -> Vec<usize> {
     off
 }
 
-/// Relabels ids to `0..k` in ascending order of original id; returns `k`.
-fn relabel(raw: &[i64], out: &mut Vec<u32>) -> usize {
+/// Relabels ids to `0..k` in ascending order of original id; returns the original ids, in order.
+fn relabel(raw: &[i64], out: &mut Vec<u32>) -> Vec<i64> {
     let mut uniq: Vec<i64> = raw.to_vec();
     uniq.sort_unstable();
     uniq.dedup();
@@ -124,7 +137,7 @@ fn relabel(raw: &[i64], out: &mut Vec<u32>) -> usize {
         raw.iter()
             .map(|id| uniq.binary_search(id).unwrap_or(0) as u32),
     );
-    uniq.len()
+    uniq
 }
 
 /// Preprocesses one sequence. `gt` and `trk` are sorted by frame (file order within a frame) with frames
@@ -236,8 +249,10 @@ pub fn preprocess(
     }
     d.num_gt_dets = raw_gt_ids.len();
     d.num_tracker_dets = raw_trk_ids.len();
-    d.num_gt_ids = relabel(&raw_gt_ids, &mut d.gt_ids);
-    d.num_tracker_ids = relabel(&raw_trk_ids, &mut d.trk_ids);
+    d.gt_labels = relabel(&raw_gt_ids, &mut d.gt_ids);
+    d.trk_labels = relabel(&raw_trk_ids, &mut d.trk_ids);
+    d.num_gt_ids = d.gt_labels.len();
+    d.num_tracker_ids = d.trk_labels.len();
     Ok(d)
 }
 
