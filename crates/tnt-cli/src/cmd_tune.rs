@@ -255,12 +255,17 @@ impl Point {
         if self.values.is_empty() {
             return "(the base settings)".into();
         }
-        self.values
-            .iter()
-            .map(|(k, v)| format!("{k} = {v}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        settings_text(&self.values)
     }
+}
+
+/// `key = value, ...` (empty without values).
+fn settings_text(values: &[(String, String)]) -> String {
+    values
+        .iter()
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A metric of `m` as a percentage (fractions) or a count.
@@ -511,15 +516,7 @@ fn plot(
         None => (None, vec!["base".to_string()]),
     };
     let rest = axes.get(1..).unwrap_or_default();
-    let series: Vec<String> = points(rest)
-        .iter()
-        .map(|p| {
-            p.iter()
-                .map(|(k, v)| format!("{k} = {v}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        })
-        .collect();
+    let series: Vec<String> = points(rest).iter().map(|p| settings_text(p)).collect();
     let values: Vec<[f64; 3]> = combined
         .iter()
         .map(|m| [value(m, "HOTA"), value(m, "IDF1"), value(m, "MOTA")])

@@ -1,6 +1,6 @@
 //! Identity metrics (IDF1, IDR, IDP; Ristani et al. 2016) as TrackEval's `metrics/identity.py` computes them.
 
-use super::assign::max_matched;
+use super::assign::max_matching;
 use super::pairs::PairIndex;
 use super::preprocess::SeqData;
 
@@ -21,7 +21,50 @@ pub struct Identity {
     pub idf1: f64,
 }
 
-const THRESHOLD: f64 = 0.5;
+/// The IoU at which a gt box and a tracker box count as the same identity.
+pub(crate) const THRESHOLD: f64 = 0.5;
+
+/// The IDF1 matching of a sequence's gt and tracker identities.
+pub(crate) struct Matching {
+    /// Every (gt, tracker) pair of relabelled ids that ever overlap at [`THRESHOLD`].
+    pub ends: Vec<(usize, usize)>,
+    /// Each pair's potential matches: the frames in which its boxes overlap at [`THRESHOLD`].
+    pub potential: Vec<f64>,
+    /// The pairs (indices into `ends`) of one optimal one-to-one matching.
+    pub chosen: Vec<usize>,
+    /// Their summed potential: the IDTP.
+    pub matched: f64,
+}
+
+impl Matching {
+    /// The matching of `d` (which must hold gt and tracker boxes), as TrackEval finds it.
+    pub fn of(d: &SeqData) -> Matching {
+        let pairs = PairIndex::build(d, THRESHOLD - 1e-12);
+        let mut potential = vec![0.0f64; pairs.len()];
+        let mut buf = Vec::new();
+        for t in 0..d.num_timesteps {
+            let ts = d.timestep(t, &mut buf);
+            let m = ts.trk_ids.len();
+            for (i, &gi) in ts.gt_ids.iter().enumerate() {
+                for (j, &tj) in ts.trk_ids.iter().enumerate() {
+                    if ts.sim[i * m + j] >= THRESHOLD {
+                        if let Some(p) = pairs.find(gi, tj) {
+                            potential[p] += 1.0;
+                        }
+                    }
+                }
+            }
+        }
+        let ends: Vec<(usize, usize)> = (0..pairs.len()).map(|p| pairs.ids(p)).collect();
+        let (matched, chosen) = max_matching(d.num_gt_ids, d.num_tracker_ids, &ends, &potential);
+        Matching {
+            ends,
+            potential,
+            chosen,
+            matched,
+        }
+    }
+}
 
 impl Identity {
     /// Evaluates one preprocessed sequence: TrackEval's min-cost bipartite identity matching, solved
@@ -36,40 +79,15 @@ impl Identity {
             res.idfp = d.num_tracker_dets as i64;
             return res;
         }
-        let (ng, nt) = (d.num_gt_ids, d.num_tracker_ids);
-        let pairs = PairIndex::build(d, THRESHOLD - 1e-12);
-        let mut potential = vec![0.0f64; pairs.len()];
-        let mut gt_count = vec![0.0f64; ng];
-        let mut trk_count = vec![0.0f64; nt];
-        let mut buf = Vec::new();
-        for t in 0..d.num_timesteps {
-            let ts = d.timestep(t, &mut buf);
-            let m = ts.trk_ids.len();
-            for (i, &gi) in ts.gt_ids.iter().enumerate() {
-                for (j, &tj) in ts.trk_ids.iter().enumerate() {
-                    if ts.sim[i * m + j] >= THRESHOLD {
-                        if let Some(p) = pairs.find(gi, tj) {
-                            potential[p] += 1.0;
-                        }
-                    }
-                }
-                gt_count[gi as usize] += 1.0;
-            }
-            for &tj in ts.trk_ids {
-                trk_count[tj as usize] += 1.0;
-            }
-        }
         // TrackEval solves a (G+T) x (G+T) assignment whose optimum leaves IDFN = G - m and
         // IDFP = T - m, m the largest sum of potential matches over one-to-one gt-tracker pairs.
         // So every optimal matching gives the same counts, and m is found per connected component
         // of the pairs that ever overlap: memory and time follow the overlapping pairs, not G x T.
-        let ends: Vec<(usize, usize)> = (0..pairs.len()).map(|p| pairs.ids(p)).collect();
-        let matched = max_matched(ng, nt, &ends, &potential);
-        let gt_total = gt_count.iter().sum::<f64>();
-        let trk_total = trk_count.iter().sum::<f64>();
+        // (G and T, TrackEval's sums of per-id box counts, are the box counts.)
+        let matched = Matching::of(d).matched;
         res.idtp = matched as i64;
-        res.idfn = (gt_total - matched) as i64;
-        res.idfp = (trk_total - matched) as i64;
+        res.idfn = (d.num_gt_dets as f64 - matched) as i64;
+        res.idfp = (d.num_tracker_dets as f64 - matched) as i64;
         res.finish()
     }
 
@@ -95,7 +113,7 @@ impl Identity {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::metrics::assign::{max_matched, max_matching};
     use proptest::prelude::*;
 
     /// TrackEval's formulation: the `(G+T) x (G+T)` cost fn + fp, solved whole; returns G + T -
@@ -151,6 +169,18 @@ mod tests {
             let ends: Vec<(usize, usize)> = pairs.iter().map(|&(g, t, _)| (g, t)).collect();
             let weight: Vec<f64> = pairs.iter().map(|p| p.2).collect();
             prop_assert_eq!(max_matched(ng, nt, &ends, &weight), dense(ng, nt, &pairs));
+            // The chosen pairs are one to one and add up to that optimum.
+            let (total, chosen) = max_matching(ng, nt, &ends, &weight);
+            let sum: f64 = chosen.iter().map(|&k| weight[k]).sum();
+            prop_assert_eq!(sum, total);
+            let mut g: Vec<usize> = chosen.iter().map(|&k| ends[k].0).collect();
+            let mut t: Vec<usize> = chosen.iter().map(|&k| ends[k].1).collect();
+            g.sort_unstable();
+            t.sort_unstable();
+            let n = chosen.len();
+            g.dedup();
+            t.dedup();
+            prop_assert!(g.len() == n && t.len() == n);
         }
     }
 }

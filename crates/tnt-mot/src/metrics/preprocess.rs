@@ -257,11 +257,12 @@ pub fn preprocess(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::records::{BBox, PEDESTRIAN};
 
-    fn gt(frame: u32, id: i64, x: f64) -> GtRecord {
+    /// A 10 x 20 pedestrian gt box at x (visible, considered).
+    pub(crate) fn gt(frame: u32, id: i64, x: f64) -> GtRecord {
         GtRecord {
             frame,
             id,
@@ -272,7 +273,8 @@ mod tests {
         }
     }
 
-    fn trk(frame: u32, id: i64, x: f64) -> TrackRecord {
+    /// A 10 x 20 tracker box at x.
+    pub(crate) fn trk(frame: u32, id: i64, x: f64) -> TrackRecord {
         TrackRecord {
             frame,
             id,

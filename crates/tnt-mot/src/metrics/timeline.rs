@@ -4,9 +4,8 @@
 //! identity (CLEAR's match of that frame), and which are missed; and where CLEAR counts an
 //! identity switch.
 
-use super::assign::max_matching;
 use super::clear::Clear;
-use super::pairs::PairIndex;
+use super::identity::{Matching, THRESHOLD};
 use super::preprocess::SeqData;
 
 /// What happened to one gt box.
@@ -42,40 +41,23 @@ pub struct Timeline {
     pub tracks: Vec<GtTimeline>,
 }
 
-const THRESHOLD: f64 = 0.5;
-
 impl Timeline {
     /// Builds the timeline of `d` with the IDF1 matching and CLEAR's per-frame matches as
     /// [`super::identity::Identity::eval`] and [`Clear::eval`] compute them: the `True` boxes
     /// number exactly the IDTP, and the switches the IDSW.
     pub fn eval(d: &SeqData) -> Timeline {
-        let (ng, nt) = (d.num_gt_ids, d.num_tracker_ids);
+        let ng = d.num_gt_ids;
         // The IDF1 matching: which tracker identity each gt identity gets.
-        let pairs = PairIndex::build(d, THRESHOLD - 1e-12);
-        let mut potential = vec![0.0f64; pairs.len()];
-        let mut buf = Vec::new();
-        for t in 0..d.num_timesteps {
-            let ts = d.timestep(t, &mut buf);
-            let m = ts.trk_ids.len();
-            for (i, &gi) in ts.gt_ids.iter().enumerate() {
-                for (j, &tj) in ts.trk_ids.iter().enumerate() {
-                    if ts.sim[i * m + j] >= THRESHOLD {
-                        if let Some(p) = pairs.find(gi, tj) {
-                            potential[p] += 1.0;
-                        }
-                    }
-                }
-            }
-        }
-        let ends: Vec<(usize, usize)> = (0..pairs.len()).map(|p| pairs.ids(p)).collect();
         let mut assigned: Vec<Option<u32>> = vec![None; ng];
-        if nt > 0 {
-            for k in max_matching(ng, nt, &ends, &potential).1 {
-                if potential[k] > 0.0 {
-                    assigned[ends[k].0] = Some(ends[k].1 as u32);
+        if d.num_gt_dets > 0 && d.num_tracker_dets > 0 {
+            let m = Matching::of(d);
+            for &k in &m.chosen {
+                if m.potential[k] > 0.0 {
+                    assigned[m.ends[k].0] = Some(m.ends[k].1 as u32);
                 }
             }
         }
+        let mut buf = Vec::new();
         // CLEAR's matches, frame by frame.
         let mut clear: Vec<(u32, u32, u32)> = Vec::new();
         Clear::eval_with(d, |t, gi, tj| clear.push((t as u32, gi, tj)));
@@ -147,28 +129,8 @@ mod tests {
     use super::*;
     use crate::metrics::identity::Identity;
     use crate::metrics::preprocess::preprocess;
-    use crate::records::{BBox, GtRecord, TrackRecord, PEDESTRIAN};
+    use crate::metrics::preprocess::tests::{gt, trk};
     use crate::Benchmark;
-
-    fn gt(frame: u32, id: i64, x: f64) -> GtRecord {
-        GtRecord {
-            frame,
-            id,
-            bbox: BBox::new(x, 0.0, 10.0, 20.0),
-            mark: 1.0,
-            class: PEDESTRIAN,
-            visibility: 1.0,
-        }
-    }
-
-    fn trk(frame: u32, id: i64, x: f64) -> TrackRecord {
-        TrackRecord {
-            frame,
-            id,
-            bbox: BBox::new(x, 0.0, 10.0, 20.0),
-            score: 1.0,
-        }
-    }
 
     #[test]
     fn a_switch_and_a_miss_are_placed_where_they_happen() {
