@@ -72,17 +72,20 @@ pub fn to_svg(tl: &Timeline, title: &str, first: u32, idf1: f64) -> String {
         );
         lx += 28.0 + 7.0 * label.len() as f64;
     }
-    // Frame ticks: six, in the original numbering.
+    // Frame ticks: six (fewer for a few frames, one per frame number), in the original numbering.
     let bottom = HEAD + h * rows as f64;
-    for k in 0..=5 {
-        let t = k as f64 / 5.0 * (frames - 1.0).max(0.0);
+    let mut ticks: Vec<f64> = (0..=5)
+        .map(|k| (k as f64 / 5.0 * (frames - 1.0).max(0.0)).round())
+        .collect();
+    ticks.dedup();
+    for t in ticks {
         let _ = write!(
             svg,
             r##"<line x1="{0:.1}" y1="{HEAD}" x2="{0:.1}" y2="{1:.1}" stroke="#eee"/><text x="{0:.1}" y="{2:.1}" font-size="11" text-anchor="middle">{3}</text>"##,
             x(t + 0.5),
             bottom,
             bottom + 14.0,
-            first + t.round() as u32
+            first + t as u32
         );
     }
     let _ = write!(
