@@ -174,6 +174,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
             NumberingArg::FromOne => Numbering::FromOne,
         },
         block_frames: a.bootstrap.and(a.blocks.scored_blocks()),
+        timeline: a.timeline.is_some(),
     };
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 {
@@ -257,13 +258,13 @@ pub fn run(a: EvalArgs) -> Result<()> {
     }
     if let Some(dir) = &a.timeline {
         crate::trackeval_files::distinct_names(&results, "the timelines")?;
-        let all = tnt_mot::eval::timelines(&gts, &a.tracker, &opts, &|| {})?;
-        for (r, per_seq) in results.iter().zip(all) {
-            for (gt, (tl, first, idf1)) in gts.iter().zip(per_seq) {
-                let name = gt.seq.name();
-                let p = dir.join(&r.tracker).join(format!("{name}.svg"));
-                let title = format!("{name}, {} ({})", r.tracker, a.frames);
-                let svg = crate::timeline_plot::to_svg(&tl, &title, first, idf1);
+        for r in &results {
+            for (gt, s) in gts.iter().zip(&r.sequences) {
+                let Some(tl) = &s.timeline else { continue };
+                let (first, _) = a.frames.resolve(gt.seq.info.seq_length)?;
+                let p = dir.join(&r.tracker).join(format!("{}.svg", s.name));
+                let title = format!("{}, {} ({})", s.name, r.tracker, a.frames);
+                let svg = crate::timeline_plot::to_svg(tl, &title, first, s.metrics.identity.idf1);
                 tnt_mot::records::write_atomic(&p, svg.as_bytes())
                     .with_context(|| format!("writing {}", p.display()))?;
             }

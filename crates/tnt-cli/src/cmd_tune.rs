@@ -473,6 +473,7 @@ fn score_sequence(
         frames,
         numbering: Numbering::Original,
         block_frames,
+        timeline: false,
     };
     Ok(tnt_mot::eval::eval_records(
         gt, &records, name, &opts, first, last,

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::benchmark::{FrameSel, SeqDir};
 use crate::error::{MotError, Result};
 use crate::metrics::timeline::Timeline;
-use crate::metrics::{preprocess, Benchmark, Identity, Metrics, SeqData};
+use crate::metrics::{preprocess, Benchmark, Metrics, SeqData};
 use crate::motmetrics::MmCounts;
 use crate::records::{load_gt, load_tracks, GtLayout, GtRecord, TrackRecord};
 
@@ -37,6 +37,8 @@ pub struct EvalOptions {
     /// Also score the selection cut into consecutive blocks of this many frames, each on its own
     /// ([`block_ranges`]; [`SeqResult::blocks`], for the [`crate::bootstrap`] intervals).
     pub block_frames: Option<u32>,
+    /// Also build each sequence's identity timeline ([`SeqResult::timeline`]).
+    pub timeline: bool,
 }
 
 /// Ground truth of one sequence, loaded once and shared by every tracker scored on it.
@@ -81,6 +83,8 @@ pub struct SeqResult {
     pub numbering: Numbering,
     /// With [`EvalOptions::block_frames`], the metrics of each block, in frame order (else empty).
     pub blocks: Vec<Metrics>,
+    /// With [`EvalOptions::timeline`], where identities are kept and lost (else `None`).
+    pub timeline: Option<Timeline>,
 }
 
 /// The result of one tracker over a set of sequences.
@@ -130,32 +134,6 @@ fn prepare(
     })
 }
 
-/// One tracker file's identity timeline on one sequence ([`Timeline`]), with the original number
-/// of the first scored frame and the sequence's IDF1.
-pub fn timeline_sequence(
-    gt: &GtSeq,
-    tracker_file: &Path,
-    opts: &EvalOptions,
-) -> Result<(Timeline, u32, f64)> {
-    let (tracks, first, last) = load_selected(gt, tracker_file, opts)?;
-    let (g, trk, _) = select(gt, &tracks, tracker_file, opts, first, last)?;
-    let data = prepare(gt, &g, &trk, last - first + 1, opts)?;
-    Ok((Timeline::eval(&data), first, Identity::eval(&data).idf1))
-}
-
-/// [`timeline_sequence`] for every (tracker, sequence) pair, in parallel: per tracker in order,
-/// per sequence in order. `progress` is called once per finished pair.
-pub fn timelines(
-    gts: &[GtSeq],
-    trackers: &[PathBuf],
-    opts: &EvalOptions,
-    progress: &(dyn Fn() + Sync),
-) -> Result<Vec<Vec<(Timeline, u32, f64)>>> {
-    score_pairs(gts, trackers, progress, |gt, file| {
-        timeline_sequence(gt, file, opts)
-    })
-}
-
 /// Scores one tracker file on one sequence.
 pub fn eval_sequence(gt: &GtSeq, tracker_file: &Path, opts: &EvalOptions) -> Result<SeqResult> {
     let (tracks, first, last) = load_selected(gt, tracker_file, opts)?;
@@ -187,7 +165,10 @@ pub fn eval_records(
     let score = |g: &[GtRecord], trk: &[TrackRecord], n: u32| -> Result<Metrics> {
         Ok(Metrics::eval(&prepare(gt, g, trk, n, opts)?))
     };
-    let metrics = score(&g, &trk, n)?;
+    let data = prepare(gt, &g, &trk, n, opts)?;
+    let metrics = Metrics::eval(&data);
+    let timeline = opts.timeline.then(|| Timeline::eval(&data));
+    drop(data);
     let blocks = match opts.block_frames {
         Some(k) => {
             // Every record goes to its block in one pass, renumbered from the block's first frame.
@@ -218,6 +199,7 @@ pub fn eval_records(
         metrics,
         numbering,
         blocks,
+        timeline,
     })
 }
 

@@ -36,6 +36,7 @@ fn opts(block_frames: Option<u32>) -> EvalOptions {
         frames: FrameSel::SecondHalf,
         numbering: Numbering::Original,
         block_frames,
+        timeline: false,
         ..Default::default()
     }
 }

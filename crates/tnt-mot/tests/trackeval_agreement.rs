@@ -95,6 +95,7 @@ fn matches_trackeval_on_real_trackers() {
                     frames: sel,
                     numbering: Numbering::Original,
                     block_frames: None,
+                    timeline: false,
                 };
                 let mut all = Vec::new();
                 for (g, t) in gts.iter().zip(&tracks) {
