@@ -3,6 +3,7 @@
 a Markdown target, the #anchor is one of its headings (GitHub's anchors: lower case, punctuation
 dropped, spaces to hyphens, -1, -2, ... for repeated headings). Exits 1, listing them, if not."""
 import collections
+import functools
 import os
 import re
 import sys
@@ -11,6 +12,7 @@ os.chdir(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 FILES = ["README.md"] + sorted("docs/" + f for f in os.listdir("docs") if f.endswith(".md"))
 
 
+@functools.lru_cache(maxsize=None)
 def anchors(path):
     seen, out, code = collections.Counter(), set(), False
     for line in open(path, encoding="utf-8"):

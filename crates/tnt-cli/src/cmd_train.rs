@@ -704,18 +704,18 @@ fn attach_appearance(
         vec![0.0]
     };
     let mut rng = Rng::new(a.seed ^ 0xa99e_a4a2);
+    // Embeddings to rows, through the projection (the same for training and held-out rows).
+    let rows =
+        |x: &Embeddings| crate::nn::rows_through(proj.as_ref(), d, x).map_err(anyhow::Error::msg);
     for (s, e) in data.iter_mut().zip(&real_emb) {
         let det = s.emb.as_ref().context("embeddings present")?;
         for &sigma in &sigmas {
             let mut rows_of = |x: &Embeddings| {
-                let noisy;
-                let x = if sigma > 0.0 {
-                    noisy = x.clone().into_noisy(sigma, &mut rng);
-                    &noisy
+                if sigma > 0.0 {
+                    rows(&x.clone().into_noisy(sigma, &mut rng))
                 } else {
-                    x
-                };
-                crate::nn::rows_through(proj.as_ref(), d, x).map_err(anyhow::Error::msg)
+                    rows(x)
+                }
             };
             let g = rows_of(e)?;
             let r = rows_of(det)?;
@@ -733,9 +733,6 @@ fn attach_appearance(
             let gt = embed(a, &app, s, true, &read_frames(a, true))?
                 .context("embeddings of the gt boxes")?;
             let det = s.emb.as_ref().context("embeddings present")?;
-            let rows = |x: &Embeddings| {
-                crate::nn::rows_through(proj.as_ref(), d, x).map_err(anyhow::Error::msg)
-            };
             s.gt_rows = vec![rows(&gt)?];
             s.det_rows = vec![rows(det)?];
         }

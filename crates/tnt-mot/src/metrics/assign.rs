@@ -38,6 +38,9 @@ pub fn max_matching(
     let mut score = Vec::new();
     let mut total = 0.0;
     let mut chosen = Vec::new();
+    // The edge at each cell of a component's matrix (a component holds each pair once), to name
+    // the chosen ones.
+    let mut edge_at = Vec::new();
     for c in components(ng, nt, ends) {
         if let [k] = c.edges[..] {
             total += weight[k];
@@ -47,8 +50,8 @@ pub fn max_matching(
         let nc = c.right.len();
         score.clear();
         score.resize(c.left.len() * nc, 0.0);
-        // The edge at each cell (a component holds each pair once), to name the chosen ones.
-        let mut edge_at = vec![usize::MAX; c.left.len() * nc];
+        edge_at.clear();
+        edge_at.resize(c.left.len() * nc, usize::MAX);
         for (&k, &(r, col)) in c.edges.iter().zip(&c.local) {
             score[r * nc + col] = weight[k];
             edge_at[r * nc + col] = k;
