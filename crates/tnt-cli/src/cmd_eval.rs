@@ -19,6 +19,7 @@ Examples:
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --protocol motmetrics   # py-motmetrics' numbers
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --trackeval-out results  # TrackEval's files
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --timeline pics  # pics/a/<SEQ>.svg: identities kept and lost
+  tnt eval --gt ../shared/data/MOT17/train --tracker out/a --tracker out/b --timeline pics  # and pics/b-vs-a/<SEQ>.svg
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --tracker out/b --frames second-half \\
     --bootstrap 2000   # 95% intervals, and b's difference from a
 
@@ -73,7 +74,8 @@ pub struct EvalArgs {
     /// Also draw where identities are kept and lost, as `DIR/<TRACKER>/<SEQ>.svg`: each gt identity
     /// a row over the frames, green where the tracker identity the IDF1 matching gives it covers
     /// it, orange where only another one does, grey where it is missed, black ticks at identity
-    /// switches.
+    /// switches. With several trackers, also `DIR/<TRACKER>-vs-<FIRST>/<SEQ>.svg` for each one
+    /// after the first: blue where only it keeps a box's identity, red where only the first does.
     #[arg(long, value_name = "DIR")]
     pub timeline: Option<PathBuf>,
     /// Write the output to this file (atomically) instead of stdout.
@@ -273,6 +275,42 @@ pub fn run(a: EvalArgs) -> Result<()> {
                 gts.len(),
                 dir.join(&r.tracker).display()
             );
+        }
+        // Each tracker after the first against the first, box by box.
+        if let Some((base, rest)) = results.split_first() {
+            for r in rest {
+                let sub = dir.join(format!("{}-vs-{}", r.tracker, base.tracker));
+                for ((gt, sa), sb) in gts.iter().zip(&base.sequences).zip(&r.sequences) {
+                    let (Some(ta), Some(tb)) = (&sa.timeline, &sb.timeline) else {
+                        continue;
+                    };
+                    let c = ta.compare(tb).with_context(|| {
+                        format!("{}: the two trackers' gt boxes differ", sa.name)
+                    })?;
+                    let (first, _) = a.frames.resolve(gt.seq.info.seq_length)?;
+                    let p = sub.join(format!("{}.svg", sa.name));
+                    let title = format!(
+                        "{}, {} against {} ({})",
+                        sa.name, r.tracker, base.tracker, a.frames
+                    );
+                    let svg = crate::timeline_plot::comparison_svg(
+                        &c,
+                        &title,
+                        first,
+                        (sa.metrics.identity.idf1, sb.metrics.identity.idf1),
+                        (&base.tracker, &r.tracker),
+                    );
+                    tnt_mot::records::write_atomic(&p, svg.as_bytes())
+                        .with_context(|| format!("writing {}", p.display()))?;
+                }
+                eprintln!(
+                    "wrote {} comparisons of {} against {} to {}",
+                    gts.len(),
+                    r.tracker,
+                    base.tracker,
+                    sub.display()
+                );
+            }
         }
     }
     if let Some(dir) = &a.trackeval_out {

@@ -2,11 +2,12 @@
 //! and lost. Each gt identity is a row over the scored frames: green where the tracker identity
 //! that the IDF1 matching gives it covers it (its IDTP), orange where only another tracker
 //! identity does (CLEAR's match), grey where it is missed, and a black tick at each identity
-//! switch.
+//! switch. With several trackers, also one picture per sequence of each tracker against the
+//! first: blue where only it keeps a box's identity, red where only the first does.
 
 use std::fmt::Write as _;
 
-use tnt_mot::metrics::timeline::{BoxState, Timeline};
+use tnt_mot::metrics::timeline::{BoxState, Change, Comparison, Timeline};
 
 use crate::plot::esc;
 
@@ -14,6 +15,14 @@ use crate::plot::esc;
 const TRUE: &str = "#2ca02c";
 const OTHER: &str = "#ff7f0e";
 const MISSED: &str = "#d4d4d4";
+
+/// The colours of a comparison's four changes, and of its two kinds of switch tick.
+const BOTH: &str = "#b5d9b5";
+const GAINED: &str = "#1f77b4";
+const LOST: &str = "#d62728";
+const NEITHER: &str = "#ececec";
+const NEW_SWITCH: &str = "#000";
+const GONE_SWITCH: &str = "#8c8c8c";
 
 /// Width of the frames' axis, and the margins around it.
 const WIDTH: f64 = 960.0;
@@ -30,50 +39,149 @@ fn colour(s: BoxState) -> &'static str {
     }
 }
 
+fn change_colour(c: Change) -> &'static str {
+    match c {
+        Change::Both => BOTH,
+        Change::Gained => GAINED,
+        Change::Lost => LOST,
+        Change::Neither => NEITHER,
+    }
+}
+
+/// One row of a picture: a gt identity's id, the colour of each of its boxes (timestep, colour)
+/// and its ticks (timestep, colour), in time order.
+struct Row {
+    id: i64,
+    boxes: Vec<(u32, &'static str)>,
+    ticks: Vec<(u32, &'static str)>,
+}
+
 /// The timeline `tl` as SVG: `title` on top (sequence and tracker), `first` the original number
 /// of the first scored frame (for the axis), `idf1` the sequence's IDF1 (a fraction).
 pub fn to_svg(tl: &Timeline, title: &str, first: u32, idf1: f64) -> String {
-    let rows = tl.tracks.len().max(1);
-    // Rows from 10 units high (few identities) down to 2 (hundreds), the picture at most ~900 high.
-    let h = (900.0 / rows as f64).clamp(2.0, 10.0);
-    let height = HEAD + h * rows as f64 + FOOT;
-    let frames = tl.frames.max(1) as f64;
-    let x = |t: f64| LEFT + t / frames * WIDTH;
-    let mut svg = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{}" height="{height:.0}" font-family="sans-serif"><rect width="100%" height="100%" fill="white"/>"#,
-        LEFT + WIDTH + RIGHT
-    );
+    let rows: Vec<Row> = tl
+        .tracks
+        .iter()
+        .map(|g| Row {
+            id: g.id,
+            boxes: g.boxes.iter().map(|&(t, s)| (t, colour(s))).collect(),
+            ticks: g.switches.iter().map(|&t| (t, "black")).collect(),
+        })
+        .collect();
     let (t, o, m) = (
         tl.count(BoxState::True),
         tl.count(BoxState::Other),
         tl.count(BoxState::Missed),
     );
-    let _ = write!(
-        svg,
-        r#"<text x="{LEFT}" y="20" font-size="14">{}: IDF1 {:.2}, {} gt identities, {} gt boxes</text>"#,
-        esc(title),
+    let title = format!(
+        "{title}: IDF1 {:.2}, {} gt identities, {} gt boxes",
         100.0 * idf1,
-        tl.tracks.len(),
+        rows.len(),
         t + o + m
     );
-    // The legend, with the counts.
-    let mut lx = LEFT;
-    for (c, label) in [
+    let legend = [
         (TRUE, format!("identity kept (IDTP): {t}")),
         (OTHER, format!("covered under another identity: {o}")),
         (MISSED, format!("missed: {m}")),
         ("#000", format!("identity switch: {}", tl.switches())),
-    ] {
+    ];
+    draw(&rows, tl.frames, first, &title, &legend)
+}
+
+/// The comparison `c` of two trackers' timelines as SVG: `title` on top (sequence and the two
+/// trackers), `first` as in [`to_svg`], `idf1` the two trackers' IDF1 on the sequence (fractions,
+/// the baseline first), `names` their names (the baseline first).
+pub fn comparison_svg(
+    c: &Comparison,
+    title: &str,
+    first: u32,
+    idf1: (f64, f64),
+    names: (&str, &str),
+) -> String {
+    let rows: Vec<Row> = c
+        .tracks
+        .iter()
+        .map(|g| {
+            let mut ticks: Vec<(u32, &'static str)> = g
+                .new_switches
+                .iter()
+                .map(|&t| (t, NEW_SWITCH))
+                .chain(g.gone_switches.iter().map(|&t| (t, GONE_SWITCH)))
+                .collect();
+            ticks.sort_unstable();
+            Row {
+                id: g.id,
+                boxes: g
+                    .boxes
+                    .iter()
+                    .map(|&(t, s)| (t, change_colour(s)))
+                    .collect(),
+                ticks,
+            }
+        })
+        .collect();
+    let n = |k| c.count(k);
+    let boxes = n(Change::Both) + n(Change::Gained) + n(Change::Lost) + n(Change::Neither);
+    let title = format!(
+        "{title}: IDF1 {:.2} \u{2192} {:.2}, {} gt identities, {boxes} gt boxes",
+        100.0 * idf1.0,
+        100.0 * idf1.1,
+        rows.len(),
+    );
+    let (new, gone) = c.switch_changes();
+    let (a, b) = names;
+    let legend = [
+        (BOTH, format!("kept by both: {}", n(Change::Both))),
+        (GAINED, format!("kept by {b} only: {}", n(Change::Gained))),
+        (LOST, format!("kept by {a} only: {}", n(Change::Lost))),
+        (NEITHER, format!("kept by neither: {}", n(Change::Neither))),
+        (NEW_SWITCH, format!("switch in {b} only: {new}")),
+        (GONE_SWITCH, format!("switch in {a} only: {gone}")),
+    ];
+    draw(&rows, c.frames, first, &title, &legend)
+}
+
+/// Draws `rows` over `frames` timesteps (the first numbered `first`), under `title` and a legend
+/// of (colour, label) entries that wraps to the axis' width.
+fn draw(rows: &[Row], frames: usize, first: u32, title: &str, legend: &[(&str, String)]) -> String {
+    let n = rows.len().max(1);
+    // Rows from 10 units high (few identities) down to 2 (hundreds), the picture at most ~900 high.
+    let h = (900.0 / n as f64).clamp(2.0, 10.0);
+    // The legend's entries, placed left to right and wrapped.
+    let mut placed = Vec::with_capacity(legend.len());
+    let (mut lx, mut ly) = (LEFT, 32.0);
+    for (c, label) in legend {
+        let w = 28.0 + 7.0 * label.chars().count() as f64;
+        if lx > LEFT && lx + w > LEFT + WIDTH {
+            (lx, ly) = (LEFT, ly + 18.0);
+        }
+        placed.push((lx, ly, *c, label));
+        lx += w;
+    }
+    let head = HEAD + (ly - 32.0);
+    let bottom = head + h * n as f64;
+    let height = bottom + FOOT;
+    let frames = frames.max(1) as f64;
+    let x = |t: f64| LEFT + t / frames * WIDTH;
+    let mut svg = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{}" height="{height:.0}" font-family="sans-serif"><rect width="100%" height="100%" fill="white"/>"#,
+        LEFT + WIDTH + RIGHT
+    );
+    let _ = write!(
+        svg,
+        r#"<text x="{LEFT}" y="20" font-size="14">{}</text>"#,
+        esc(title)
+    );
+    for (lx, ly, c, label) in placed {
         let _ = write!(
             svg,
-            r#"<rect x="{lx}" y="32" width="12" height="12" fill="{c}"/><text x="{}" y="42" font-size="12">{}</text>"#,
+            r#"<rect x="{lx}" y="{ly}" width="12" height="12" fill="{c}"/><text x="{}" y="{}" font-size="12">{}</text>"#,
             lx + 16.0,
-            esc(&label)
+            ly + 10.0,
+            esc(label)
         );
-        lx += 28.0 + 7.0 * label.len() as f64;
     }
     // Frame ticks: six (fewer for a few frames, one per frame number), in the original numbering.
-    let bottom = HEAD + h * rows as f64;
     let mut ticks: Vec<f64> = (0..=5)
         .map(|k| (k as f64 / 5.0 * (frames - 1.0).max(0.0)).round())
         .collect();
@@ -81,7 +189,7 @@ pub fn to_svg(tl: &Timeline, title: &str, first: u32, idf1: f64) -> String {
     for t in ticks {
         let _ = write!(
             svg,
-            r##"<line x1="{0:.1}" y1="{HEAD}" x2="{0:.1}" y2="{1:.1}" stroke="#eee"/><text x="{0:.1}" y="{2:.1}" font-size="11" text-anchor="middle">{3}</text>"##,
+            r##"<line x1="{0:.1}" y1="{head}" x2="{0:.1}" y2="{1:.1}" stroke="#eee"/><text x="{0:.1}" y="{2:.1}" font-size="11" text-anchor="middle">{3}</text>"##,
             x(t + 0.5),
             bottom,
             bottom + 14.0,
@@ -93,13 +201,13 @@ pub fn to_svg(tl: &Timeline, title: &str, first: u32, idf1: f64) -> String {
         r#"<text x="{:.1}" y="{:.1}" font-size="12" text-anchor="middle">frame</text><text x="14" y="{:.1}" font-size="12" text-anchor="middle" transform="rotate(-90 14 {:.1})">gt identity (by first frame)</text>"#,
         LEFT + WIDTH / 2.0,
         bottom + 32.0,
-        HEAD + h * rows as f64 / 2.0,
-        HEAD + h * rows as f64 / 2.0
+        head + h * n as f64 / 2.0,
+        head + h * n as f64 / 2.0
     );
     // Label every k-th row, so that labels stay at least 10 units apart.
     let every = (10.0 / h).ceil().max(1.0) as usize;
-    for (r, g) in tl.tracks.iter().enumerate() {
-        let y = HEAD + r as f64 * h;
+    for (r, g) in rows.iter().enumerate() {
+        let y = head + r as f64 * h;
         if r % every == 0 {
             let _ = write!(
                 svg,
@@ -110,13 +218,13 @@ pub fn to_svg(tl: &Timeline, title: &str, first: u32, idf1: f64) -> String {
                 g.id
             );
         }
-        // Runs of consecutive frames in one state, one rectangle each.
+        // Runs of consecutive frames in one colour, one rectangle each.
         let mut k = 0;
         while k < g.boxes.len() {
-            let (t0, s) = g.boxes[k];
+            let (t0, c) = g.boxes[k];
             let mut e = k;
             while e + 1 < g.boxes.len()
-                && g.boxes[e + 1].1 == s
+                && g.boxes[e + 1].1 == c
                 && g.boxes[e + 1].0 == g.boxes[e].0 + 1
             {
                 e += 1;
@@ -124,18 +232,17 @@ pub fn to_svg(tl: &Timeline, title: &str, first: u32, idf1: f64) -> String {
             let t1 = g.boxes[e].0 + 1;
             let _ = write!(
                 svg,
-                r#"<rect x="{:.2}" y="{y:.2}" width="{:.2}" height="{:.2}" fill="{}"/>"#,
+                r#"<rect x="{:.2}" y="{y:.2}" width="{:.2}" height="{:.2}" fill="{c}"/>"#,
                 x(t0 as f64),
                 (x(t1 as f64) - x(t0 as f64)).max(0.5),
                 (h - 0.5).max(1.0),
-                colour(s)
             );
             k = e + 1;
         }
-        for &t in &g.switches {
+        for &(t, c) in &g.ticks {
             let _ = write!(
                 svg,
-                r#"<rect x="{:.2}" y="{y:.2}" width="1.5" height="{h:.2}" fill="black"/>"#,
+                r#"<rect x="{:.2}" y="{y:.2}" width="1.5" height="{h:.2}" fill="{c}"/>"#,
                 x(t as f64) - 0.75
             );
         }
@@ -192,5 +299,47 @@ mod tests {
             svg.contains(">526</text>") && svg.contains(">535</text>"),
             "{svg}"
         );
+    }
+
+    #[test]
+    fn a_comparison_colours_gains_and_losses_and_wraps_its_legend() {
+        use Change::*;
+        let c = Comparison {
+            frames: 6,
+            tracks: vec![tnt_mot::metrics::timeline::GtChange {
+                id: 3,
+                boxes: vec![
+                    (0, Both),
+                    (1, Both),
+                    (2, Lost),
+                    (3, Gained),
+                    (4, Gained),
+                    (5, Neither),
+                ],
+                new_switches: vec![5],
+                gone_switches: vec![2, 4],
+            }],
+        };
+        let svg = comparison_svg(&c, "MOT17-09", 1, (0.5, 0.625), ("base", "new"));
+        assert!(svg.contains("MOT17-09: IDF1 50.00 \u{2192} 62.50, 1 gt identities, 6 gt boxes"));
+        for (colour, n) in [(BOTH, 1), (GAINED, 1), (LOST, 1), (NEITHER, 1)] {
+            assert_eq!(
+                svg.matches(&format!(r#"fill="{colour}"/>"#)).count(),
+                n + 1,
+                "{colour}: {svg}"
+            );
+        }
+        assert_eq!(
+            svg.matches(&format!(r#"fill="{NEW_SWITCH}"/>"#)).count(),
+            1 + 1
+        );
+        assert_eq!(
+            svg.matches(&format!(r#"fill="{GONE_SWITCH}"/>"#)).count(),
+            2 + 1
+        );
+        assert!(svg.contains("kept by new only: 2") && svg.contains("switch in base only: 2"));
+        // Six entries do not fit one line of the axis' width: the rows start one line lower.
+        assert!(svg.contains(r#"y="50" width="12""#), "{svg}");
+        assert!(svg.contains(r#"y="82.00""#), "{svg}");
     }
 }

@@ -485,6 +485,8 @@ fn identity_timelines_count_what_the_metrics_count() {
     let out = dir.path().join("timelines");
     let v = json_output(
         eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
+            .arg("--tracker")
+            .arg(fixtures.join("bytetrack"))
             .args([
                 "--seqs",
                 "MOT17-09-FRCNN,MOT17-13-FRCNN",
@@ -494,45 +496,72 @@ fn identity_timelines_count_what_the_metrics_count() {
             .args(["--format", "json", "--timeline"])
             .arg(&out),
     );
+    // The number after `label` in a picture's legend.
+    fn count(svg: &str, label: &str) -> i64 {
+        let at = svg.find(label).unwrap_or_else(|| panic!("{label}: {svg}")) + label.len();
+        svg[at..].split('<').next().unwrap().trim().parse().unwrap()
+    }
     for seq in ["MOT17-09-FRCNN", "MOT17-13-FRCNN"] {
-        let svg = std::fs::read_to_string(out.join("sort").join(format!("{seq}.svg"))).unwrap();
-        assert!(
-            svg.starts_with("<svg") && svg.ends_with("</svg>\n"),
-            "{svg}"
-        );
-        let m = &v["sequences"][seq];
-        // The number after `label` in the picture's legend.
-        let count = |label: &str| -> i64 {
-            let at = svg.find(label).unwrap_or_else(|| panic!("{label}: {svg}")) + label.len();
-            svg[at..].split('<').next().unwrap().trim().parse().unwrap()
+        let m = |tracker: &str, metric: &str| -> i64 {
+            v["trackers"][tracker]["sequences"][seq][metric]
+                .as_i64()
+                .unwrap()
         };
-        assert_eq!(
-            count("identity kept (IDTP):"),
-            m["IDTP"].as_i64().unwrap(),
-            "{seq}"
-        );
-        assert_eq!(
-            count("identity switch:"),
-            m["IDSW"].as_i64().unwrap(),
-            "{seq}"
-        );
-        let boxes = count("identity kept (IDTP):")
-            + count("covered under another identity:")
-            + count("missed:");
-        assert_eq!(
-            boxes,
-            m["IDTP"].as_i64().unwrap() + m["IDFN"].as_i64().unwrap()
-        );
-        let idf1 = format!("IDF1 {:.2}", 100.0 * m["IDF1"].as_f64().unwrap());
-        assert!(svg.contains(&idf1), "{idf1}: {svg}");
-        // The axis is in the sequence's own frame numbers: MOT17-09 has 525 frames, its second
-        // half starts at 263.
-        if seq == "MOT17-09-FRCNN" {
+        for tracker in ["sort", "bytetrack"] {
+            let svg =
+                std::fs::read_to_string(out.join(tracker).join(format!("{seq}.svg"))).unwrap();
             assert!(
-                svg.contains(">263</text>") && svg.contains(">525</text>"),
+                svg.starts_with("<svg") && svg.ends_with("</svg>\n"),
                 "{svg}"
             );
+            let count = |label| count(&svg, label);
+            assert_eq!(count("identity kept (IDTP):"), m(tracker, "IDTP"), "{seq}");
+            assert_eq!(count("identity switch:"), m(tracker, "IDSW"), "{seq}");
+            let boxes = count("identity kept (IDTP):")
+                + count("covered under another identity:")
+                + count("missed:");
+            assert_eq!(boxes, m(tracker, "IDTP") + m(tracker, "IDFN"));
+            let idf1 = v["trackers"][tracker]["sequences"][seq]["IDF1"]
+                .as_f64()
+                .unwrap();
+            let idf1 = format!("IDF1 {:.2}", 100.0 * idf1);
+            assert!(svg.contains(&idf1), "{idf1}: {svg}");
+            // The axis is in the sequence's own frame numbers: MOT17-09 has 525 frames, its
+            // second half starts at 263.
+            if seq == "MOT17-09-FRCNN" {
+                assert!(
+                    svg.contains(">263</text>") && svg.contains(">525</text>"),
+                    "{svg}"
+                );
+            }
         }
+        // The second tracker against the first: what it gains less what it loses is its IDTP
+        // less the first's, and likewise for the switches.
+        let svg = std::fs::read_to_string(out.join("bytetrack-vs-sort").join(format!("{seq}.svg")))
+            .unwrap();
+        let count = |label| count(&svg, label);
+        assert_eq!(
+            count("kept by bytetrack only:") - count("kept by sort only:"),
+            m("bytetrack", "IDTP") - m("sort", "IDTP"),
+            "{seq}"
+        );
+        assert_eq!(
+            count("kept by both:") + count("kept by sort only:"),
+            m("sort", "IDTP")
+        );
+        assert_eq!(
+            count("kept by both:")
+                + count("kept by sort only:")
+                + count("kept by bytetrack only:")
+                + count("kept by neither:"),
+            m("sort", "IDTP") + m("sort", "IDFN")
+        );
+        assert_eq!(
+            count("switch in bytetrack only:") - count("switch in sort only:"),
+            m("bytetrack", "IDSW") - m("sort", "IDSW"),
+            "{seq}"
+        );
+        assert!(count("kept by bytetrack only:") > 0 && count("kept by sort only:") > 0);
     }
     // py-motmetrics' protocol has no such matching: refused.
     let err = common::failure_stderr(

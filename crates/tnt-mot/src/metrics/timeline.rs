@@ -124,6 +124,103 @@ impl Timeline {
     }
 }
 
+/// What two trackers did to one gt box, the first tracker the baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Change {
+    /// Identity-true under both.
+    Both,
+    /// Identity-true under the second only.
+    Gained,
+    /// Identity-true under the first only.
+    Lost,
+    /// Identity-true under neither.
+    Neither,
+}
+
+/// One gt identity's boxes as two trackers left them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GtChange {
+    /// Its id in the gt file.
+    pub id: i64,
+    /// Each of its boxes: timestep and what changed, in time order.
+    pub boxes: Vec<(u32, Change)>,
+    /// Timesteps at which the second tracker switches identity on it and the first does not.
+    pub new_switches: Vec<u32>,
+    /// Timesteps at which the first tracker switches identity on it and the second does not.
+    pub gone_switches: Vec<u32>,
+}
+
+/// Two trackers' timelines of one sequence, box by box (see [`Timeline::compare`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// Timesteps scored.
+    pub frames: usize,
+    /// Every gt identity, in the timelines' order.
+    pub tracks: Vec<GtChange>,
+}
+
+impl Timeline {
+    /// Compares this timeline (the baseline) with `other`'s, box by box. Both must be of the
+    /// same gt boxes (the same sequence and frames: the gt's preprocessing does not depend on the
+    /// tracker); `None` if they are not. The gained boxes less the lost ones are the second
+    /// tracker's IDTP less the first's, and the new switches less the gone ones its IDSW less the
+    /// first's.
+    pub fn compare(&self, other: &Timeline) -> Option<Comparison> {
+        if self.frames != other.frames || self.tracks.len() != other.tracks.len() {
+            return None;
+        }
+        let mut tracks = Vec::with_capacity(self.tracks.len());
+        for (a, b) in self.tracks.iter().zip(&other.tracks) {
+            if a.id != b.id || a.boxes.len() != b.boxes.len() {
+                return None;
+            }
+            let mut boxes = Vec::with_capacity(a.boxes.len());
+            for (&(ta, sa), &(tb, sb)) in a.boxes.iter().zip(&b.boxes) {
+                if ta != tb {
+                    return None;
+                }
+                let change = match (sa == BoxState::True, sb == BoxState::True) {
+                    (true, true) => Change::Both,
+                    (false, true) => Change::Gained,
+                    (true, false) => Change::Lost,
+                    (false, false) => Change::Neither,
+                };
+                boxes.push((ta, change));
+            }
+            let only = |x: &[u32], y: &[u32]| -> Vec<u32> {
+                x.iter().copied().filter(|t| !y.contains(t)).collect()
+            };
+            tracks.push(GtChange {
+                id: a.id,
+                boxes,
+                new_switches: only(&b.switches, &a.switches),
+                gone_switches: only(&a.switches, &b.switches),
+            });
+        }
+        Some(Comparison {
+            frames: self.frames,
+            tracks,
+        })
+    }
+}
+
+impl Comparison {
+    /// How many boxes changed as `change` says.
+    pub fn count(&self, change: Change) -> usize {
+        self.tracks
+            .iter()
+            .map(|g| g.boxes.iter().filter(|b| b.1 == change).count())
+            .sum()
+    }
+
+    /// How many switches the second tracker makes that the first does not, and the reverse.
+    pub fn switch_changes(&self) -> (usize, usize) {
+        self.tracks.iter().fold((0, 0), |(n, g), t| {
+            (n + t.new_switches.len(), g + t.gone_switches.len())
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -177,6 +274,40 @@ mod tests {
             tl.count(True) + tl.count(Other) + tl.count(Missed),
             d.num_gt_dets
         );
+    }
+
+    #[test]
+    fn a_comparison_counts_the_difference_in_idtp_and_idsw() {
+        // gt 7 at x = 0 in frames 1-6. Tracker A: id 1 in 1-4, id 2 in 5-6 (one switch).
+        // Tracker B: id 5 in every frame but 3 (no switch; frame 3 missed).
+        let g: Vec<_> = (1..=6).map(|f| gt(f, 7, 0.0)).collect();
+        let a: Vec<_> = (1..=6)
+            .map(|f| trk(f, if f <= 4 { 1 } else { 2 }, 1.0))
+            .collect();
+        let b: Vec<_> = (1..=6)
+            .filter(|&f| f != 3)
+            .map(|f| trk(f, 5, 1.0))
+            .collect();
+        let da = preprocess(&g, &a, 6, Benchmark::Mot15).unwrap();
+        let db = preprocess(&g, &b, 6, Benchmark::Mot15).unwrap();
+        let (ta, tb) = (Timeline::eval(&da), Timeline::eval(&db));
+        let c = ta.compare(&tb).unwrap();
+        use Change::*;
+        let changes: Vec<Change> = c.tracks[0].boxes.iter().map(|b| b.1).collect();
+        // A keeps id 1 (frames 1-4) for gt 7; B keeps id 5 everywhere it is.
+        assert_eq!(changes, [Both, Both, Lost, Both, Gained, Gained]);
+        assert_eq!(c.tracks[0].gone_switches, [4]);
+        assert!(c.tracks[0].new_switches.is_empty());
+        let gained = c.count(Gained) as i64 - c.count(Lost) as i64;
+        assert_eq!(gained, Identity::eval(&db).idtp - Identity::eval(&da).idtp);
+        let (new, gone) = c.switch_changes();
+        assert_eq!(
+            new as i64 - gone as i64,
+            Clear::eval(&db).idsw - Clear::eval(&da).idsw
+        );
+        // Another sequence's timeline does not compare.
+        let other = preprocess(&g[..5], &a[..5], 5, Benchmark::Mot15).unwrap();
+        assert!(ta.compare(&Timeline::eval(&other)).is_none());
     }
 
     #[test]
