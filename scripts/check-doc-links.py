@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Checks that every relative link in README.md and docs/*.md resolves: the file exists and, for
 a Markdown target, the #anchor is one of its headings (GitHub's anchors: lower case, punctuation
-dropped, spaces to hyphens, -1, -2, ... for repeated headings). Exits 1, listing them, if not."""
+dropped, spaces to hyphens, -1, -2, ... for repeated headings). Also checks that docs/README.md's
+index lists, under each file, every ## and ### heading of that file, and names nothing that is
+neither a heading nor a bold paragraph name there. Exits 1, listing the faults, if any."""
 import collections
 import functools
 import os
@@ -41,7 +43,37 @@ for f in FILES:
             bad.append(f"{f}: {target}: no such file")
         elif anchor and dest.endswith(".md") and anchor not in anchors(dest):
             bad.append(f"{f}: {target}: no such heading in {dest}")
-print(f"documentation links: {total} relative links, {len(bad)} broken")
+
+
+def headings(path):
+    code, out = False, []
+    for line in open(path, encoding="utf-8"):
+        if line.startswith("```"):
+            code = not code
+        m = None if code else re.match(r"^#{2,3} (.*)$", line)
+        if m:
+            out.append(m.group(1).strip())
+    return out
+
+
+index = open("docs/README.md", encoding="utf-8").read()
+listed = 0
+for m in re.finditer(r"^## \[[^\]]+\]\(([^)]+)\)\n(.*?)(?=^## |\Z)", index, re.S | re.M):
+    f = "docs/" + m.group(1)
+    sec = re.search(r"^Sections: (.*)$", m.group(2), re.M)
+    if not sec:
+        bad.append(f"docs/README.md: {f}: no Sections: line")
+        continue
+    names = [n.strip().rstrip(".").strip("*") for n in sec.group(1).split(" · ")]
+    listed += len(names)
+    text, heads = open(f, encoding="utf-8").read(), headings(f)
+    for h in heads:
+        if h not in names:
+            bad.append(f"docs/README.md: {f}: heading not in the index: {h}")
+    for n in names:
+        if n not in heads and "**" + n not in text:
+            bad.append(f"docs/README.md: {f}: indexed, but neither a heading nor bold there: {n}")
+print(f"documentation links: {total} relative links, {listed} indexed sections, {len(bad)} faults")
 for b in bad:
     print("  " + b)
 sys.exit(1 if bad else 0)
