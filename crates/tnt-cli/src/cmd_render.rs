@@ -35,7 +35,7 @@ pub struct RenderArgs {
     /// Also draw the sequence's ground truth (gt/gt.txt).
     #[arg(long)]
     pub gt: bool,
-    /// Frames to draw: all, first-half or second-half.
+    /// Frames to draw: all, first-half, second-half, or A..B (inclusive, in the sequence's numbering).
     #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
     pub frames: FrameSel,
     /// A new folder for JPEG frames, or a video file (.mp4, .mkv, .mov).
