@@ -76,6 +76,7 @@ pub struct EvalArgs {
     /// it, orange where only another one does, grey where it is missed, black ticks at identity
     /// switches. With several trackers, also `DIR/<TRACKER>-vs-<FIRST>/<SEQ>.svg` for each one
     /// after the first: blue where only it keeps a box's identity, red where only the first does.
+    /// `DIR/index.html` lists and shows them all.
     #[arg(long, value_name = "DIR")]
     pub timeline: Option<PathBuf>,
     /// Write the output to this file (atomically) instead of stdout.
@@ -259,59 +260,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         eprintln!("wrote {}", p.display());
     }
     if let Some(dir) = &a.timeline {
-        crate::trackeval_files::distinct_names(&results, "the timelines")?;
-        for r in &results {
-            for (gt, s) in gts.iter().zip(&r.sequences) {
-                let Some(tl) = &s.timeline else { continue };
-                let (first, _) = a.frames.resolve(gt.seq.info.seq_length)?;
-                let p = dir.join(&r.tracker).join(format!("{}.svg", s.name));
-                let title = format!("{}, {} ({})", s.name, r.tracker, a.frames);
-                let svg = crate::timeline_plot::to_svg(tl, &title, first, s.metrics.identity.idf1);
-                tnt_mot::records::write_atomic(&p, svg.as_bytes())
-                    .with_context(|| format!("writing {}", p.display()))?;
-            }
-            eprintln!(
-                "wrote {} identity timelines to {}",
-                gts.len(),
-                dir.join(&r.tracker).display()
-            );
-        }
-        // Each tracker after the first against the first, box by box.
-        if let Some((base, rest)) = results.split_first() {
-            for r in rest {
-                let sub = dir.join(format!("{}-vs-{}", r.tracker, base.tracker));
-                for ((gt, sa), sb) in gts.iter().zip(&base.sequences).zip(&r.sequences) {
-                    let (Some(ta), Some(tb)) = (&sa.timeline, &sb.timeline) else {
-                        continue;
-                    };
-                    let c = ta.compare(tb).with_context(|| {
-                        format!("{}: the two trackers' gt boxes differ", sa.name)
-                    })?;
-                    let (first, _) = a.frames.resolve(gt.seq.info.seq_length)?;
-                    let p = sub.join(format!("{}.svg", sa.name));
-                    let title = format!(
-                        "{}, {} against {} ({})",
-                        sa.name, r.tracker, base.tracker, a.frames
-                    );
-                    let svg = crate::timeline_plot::comparison_svg(
-                        &c,
-                        &title,
-                        first,
-                        (sa.metrics.identity.idf1, sb.metrics.identity.idf1),
-                        (&base.tracker, &r.tracker),
-                    );
-                    tnt_mot::records::write_atomic(&p, svg.as_bytes())
-                        .with_context(|| format!("writing {}", p.display()))?;
-                }
-                eprintln!(
-                    "wrote {} comparisons of {} against {} to {}",
-                    gts.len(),
-                    r.tracker,
-                    base.tracker,
-                    sub.display()
-                );
-            }
-        }
+        write_timelines(dir, &a.frames, &gts, &results)?;
     }
     if let Some(dir) = &a.trackeval_out {
         for p in crate::trackeval_files::write_all(dir, &results)? {
@@ -319,6 +268,109 @@ pub fn run(a: EvalArgs) -> Result<()> {
         }
     }
     emit(a.out.as_deref(), &text)
+}
+
+/// Writes `--timeline`'s pictures into `dir`: one per tracker and sequence, one per sequence for
+/// each tracker after the first against the first, and `index.html` listing them.
+fn write_timelines(
+    dir: &Path,
+    frames: &FrameSel,
+    gts: &[tnt_mot::GtSeq],
+    results: &[tnt_mot::TrackerResult],
+) -> Result<()> {
+    use crate::timeline_plot::IndexCell;
+    crate::trackeval_files::distinct_names(results, "the timelines")?;
+    let Some((base, rest)) = results.split_first() else {
+        return Ok(());
+    };
+    let mut rows: Vec<(String, Vec<IndexCell>)> = base
+        .sequences
+        .iter()
+        .map(|s| (s.name.clone(), Vec::new()))
+        .collect();
+    let mut columns = Vec::new();
+    let write = |sub: &str, seq: &str, svg: String| -> Result<String> {
+        let href = format!("{sub}/{seq}.svg");
+        let p = dir.join(sub).join(format!("{seq}.svg"));
+        tnt_mot::records::write_atomic(&p, svg.as_bytes())
+            .with_context(|| format!("writing {}", p.display()))?;
+        Ok(href)
+    };
+    for r in results {
+        columns.push(r.tracker.clone());
+        for ((gt, s), row) in gts.iter().zip(&r.sequences).zip(&mut rows) {
+            let Some(tl) = &s.timeline else { continue };
+            let (first, _) = frames.resolve(gt.seq.info.seq_length)?;
+            let title = format!("{}, {} ({frames})", s.name, r.tracker);
+            let id = &s.metrics.identity;
+            let svg = crate::timeline_plot::to_svg(tl, &title, first, id.idf1);
+            row.1.push(IndexCell {
+                href: write(&r.tracker, &s.name, svg)?,
+                text: format!("IDF1 {:.2}, IDSW {}", 100.0 * id.idf1, s.metrics.clear.idsw),
+            });
+        }
+        eprintln!(
+            "wrote {} identity timelines to {}",
+            gts.len(),
+            dir.join(&r.tracker).display()
+        );
+    }
+    // Each tracker after the first against the first, box by box.
+    for r in rest {
+        let sub = format!("{}-vs-{}", r.tracker, base.tracker);
+        columns.push(format!("{} against {}", r.tracker, base.tracker));
+        for (((gt, sa), sb), row) in gts
+            .iter()
+            .zip(&base.sequences)
+            .zip(&r.sequences)
+            .zip(&mut rows)
+        {
+            let (Some(ta), Some(tb)) = (&sa.timeline, &sb.timeline) else {
+                continue;
+            };
+            let c = ta
+                .compare(tb)
+                .with_context(|| format!("{}: the two trackers' gt boxes differ", sa.name))?;
+            let (first, _) = frames.resolve(gt.seq.info.seq_length)?;
+            let title = format!(
+                "{}, {} against {} ({frames})",
+                sa.name, r.tracker, base.tracker
+            );
+            let svg = crate::timeline_plot::comparison_svg(
+                &c,
+                &title,
+                first,
+                (sa.metrics.identity.idf1, sb.metrics.identity.idf1),
+                (&base.tracker, &r.tracker),
+            );
+            use tnt_mot::metrics::timeline::Change;
+            row.1.push(IndexCell {
+                href: write(&sub, &sa.name, svg)?,
+                text: format!(
+                    "boxes kept +{} / -{}",
+                    c.count(Change::Gained),
+                    c.count(Change::Lost)
+                ),
+            });
+        }
+        eprintln!(
+            "wrote {} comparisons of {} against {} to {}",
+            gts.len(),
+            r.tracker,
+            base.tracker,
+            dir.join(&sub).display()
+        );
+    }
+    let caption = format!(
+        "{} sequences, frames: {frames}; IDF1 and IDSW per tracker, and the boxes whose identity each tracker after the first keeps (+) and loses (-) against the first",
+        rows.len()
+    );
+    let p = dir.join("index.html");
+    let html = crate::timeline_plot::index_html(&caption, &columns, &rows);
+    tnt_mot::records::write_atomic(&p, html.as_bytes())
+        .with_context(|| format!("writing {}", p.display()))?;
+    eprintln!("wrote {}", p.display());
+    Ok(())
 }
 
 /// Writes the report to `out` (atomically), or prints it.

@@ -141,6 +141,70 @@ pub fn comparison_svg(
     draw(&rows, c.frames, first, &title, &legend)
 }
 
+/// One cell of the timelines' index page: a picture's path relative to the page, and the text
+/// its link shows.
+pub struct IndexCell {
+    /// The picture, relative to the index page.
+    pub href: String,
+    /// What the link says (the scores it shows).
+    pub text: String,
+}
+
+/// The index page of a `--timeline` folder: a table of its pictures, one row per sequence and one
+/// column per tracker (then per comparison), each cell a link, and below it every picture, a
+/// sequence at a time. `caption` says what was scored.
+pub fn index_html(caption: &str, columns: &[String], rows: &[(String, Vec<IndexCell>)]) -> String {
+    let mut h = String::from(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>tnt identity timelines</title>\n<style>body{font-family:sans-serif;margin:1em 2em}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left}img{max-width:100%;display:block;margin:0.5em 0}</style></head><body>\n",
+    );
+    let _ = writeln!(h, "<h1>Identity timelines</h1>\n<p>{}</p>", esc(caption));
+    h.push_str("<table><tr><th>sequence</th>");
+    for c in columns {
+        let _ = write!(h, "<th>{}</th>", esc(c));
+    }
+    h.push_str("</tr>\n");
+    for (seq, cells) in rows {
+        let _ = write!(h, "<tr><td><a href=\"#{0}\">{0}</a></td>", esc(seq));
+        for c in cells {
+            let _ = write!(
+                h,
+                "<td><a href=\"{}\">{}</a></td>",
+                url_path(&c.href),
+                esc(&c.text)
+            );
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+    for (seq, cells) in rows {
+        let _ = writeln!(h, "<h2 id=\"{0}\">{0}</h2>", esc(seq));
+        for c in cells {
+            let _ = writeln!(
+                h,
+                "<img src=\"{}\" alt=\"{}\">",
+                url_path(&c.href),
+                esc(&c.href)
+            );
+        }
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+/// A relative path as a URL: every byte but letters, digits, `-._~` and `/` percent-encoded (so
+/// that a tracker folder named `a b#2` still links).
+fn url_path(p: &str) -> String {
+    let mut out = String::with_capacity(p.len());
+    for b in p.bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+            out.push(b as char);
+        } else {
+            let _ = write!(out, "%{b:02X}");
+        }
+    }
+    out
+}
+
 /// Draws `rows` over `frames` timesteps (the first numbered `first`), under `title` and a legend
 /// of (colour, label) entries that wraps to the axis' width.
 fn draw(rows: &[Row], frames: usize, first: u32, title: &str, legend: &[(&str, String)]) -> String {
@@ -299,6 +363,26 @@ mod tests {
             svg.contains(">526</text>") && svg.contains(">535</text>"),
             "{svg}"
         );
+    }
+
+    #[test]
+    fn the_index_links_every_picture_with_its_name_encoded() {
+        let cell = |href: &str, text: &str| IndexCell {
+            href: href.into(),
+            text: text.into(),
+        };
+        let rows = vec![(
+            "MOT17-09".to_string(),
+            vec![
+                cell("a b#2/MOT17-09.svg", "IDF1 50.00, IDSW 3"),
+                cell("c/MOT17-09.svg", "IDF1 <60>"),
+            ],
+        )];
+        let h = index_html("2 trackers", &["a b#2".into(), "c".into()], &rows);
+        assert!(h.contains(r#"<a href="a%20b%232/MOT17-09.svg">IDF1 50.00, IDSW 3</a>"#));
+        assert!(h.contains(r#"<img src="a%20b%232/MOT17-09.svg""#), "{h}");
+        assert!(h.contains("IDF1 &lt;60&gt;") && h.contains("<th>a b#2</th>"));
+        assert!(h.contains(r##"<a href="#MOT17-09">"##) && h.contains(r#"<h2 id="MOT17-09">"#));
     }
 
     #[test]

@@ -563,6 +563,16 @@ fn identity_timelines_count_what_the_metrics_count() {
         );
         assert!(count("kept by bytetrack only:") > 0 && count("kept by sort only:") > 0);
     }
+    // The index page links every picture.
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for seq in ["MOT17-09-FRCNN", "MOT17-13-FRCNN"] {
+        for sub in ["sort", "bytetrack", "bytetrack-vs-sort"] {
+            assert!(
+                index.contains(&format!(r#"<img src="{sub}/{seq}.svg""#)),
+                "{sub}/{seq}: {index}"
+            );
+        }
+    }
     // py-motmetrics' protocol has no such matching: refused.
     let err = common::failure_stderr(
         eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
