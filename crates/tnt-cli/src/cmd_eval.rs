@@ -270,6 +270,11 @@ pub fn run(a: EvalArgs) -> Result<()> {
     emit(a.out.as_deref(), &text)
 }
 
+/// The `--timeline` folder of `tracker`'s pictures against `base`'s.
+fn comparison_dir(tracker: &str, base: &str) -> String {
+    format!("{tracker}-vs-{base}")
+}
+
 /// Writes `--timeline`'s pictures into `dir`: one per tracker and sequence, one per sequence for
 /// each tracker after the first against the first, and `index.html` listing them.
 fn write_timelines(
@@ -283,6 +288,16 @@ fn write_timelines(
     let Some((base, rest)) = results.split_first() else {
         return Ok(());
     };
+    for r in rest {
+        let sub = comparison_dir(&r.tracker, &base.tracker);
+        if results.iter().any(|t| t.tracker == sub) {
+            bail!(
+                "--timeline: a tracker is named {sub}, the folder of {} against {}; rename it",
+                r.tracker,
+                base.tracker
+            );
+        }
+    }
     let mut rows: Vec<(String, Vec<IndexCell>)> = base
         .sequences
         .iter()
@@ -299,7 +314,10 @@ fn write_timelines(
     for r in results {
         columns.push(r.tracker.clone());
         for ((gt, s), row) in gts.iter().zip(&r.sequences).zip(&mut rows) {
-            let Some(tl) = &s.timeline else { continue };
+            let tl = s
+                .timeline
+                .as_ref()
+                .context("built with EvalOptions::timeline")?;
             let (first, _) = frames.resolve(gt.seq.info.seq_length)?;
             let title = format!("{}, {} ({frames})", s.name, r.tracker);
             let id = &s.metrics.identity;
@@ -317,7 +335,7 @@ fn write_timelines(
     }
     // Each tracker after the first against the first, box by box.
     for r in rest {
-        let sub = format!("{}-vs-{}", r.tracker, base.tracker);
+        let sub = comparison_dir(&r.tracker, &base.tracker);
         columns.push(format!("{} against {}", r.tracker, base.tracker));
         for (((gt, sa), sb), row) in gts
             .iter()
@@ -326,7 +344,7 @@ fn write_timelines(
             .zip(&mut rows)
         {
             let (Some(ta), Some(tb)) = (&sa.timeline, &sb.timeline) else {
-                continue;
+                bail!("{}: no timeline built", sa.name);
             };
             let c = ta
                 .compare(tb)

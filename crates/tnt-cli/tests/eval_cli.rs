@@ -573,6 +573,28 @@ fn identity_timelines_count_what_the_metrics_count() {
             );
         }
     }
+    // A tracker named like a comparison's folder is refused before anything is written.
+    let clash = dir.path().join("bytetrack-vs-sort");
+    std::fs::create_dir(&clash).unwrap();
+    for f in std::fs::read_dir(fixtures.join("sort")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, clash.join(f.file_name().unwrap())).unwrap();
+    }
+    let pics = dir.path().join("clash");
+    let err = common::failure_stderr(
+        eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
+            .arg("--tracker")
+            .arg(fixtures.join("bytetrack"))
+            .arg("--tracker")
+            .arg(&clash)
+            .args(["--seqs", "MOT17-09-FRCNN", "--timeline"])
+            .arg(&pics),
+    );
+    assert!(
+        err.contains("a tracker is named bytetrack-vs-sort"),
+        "{err}"
+    );
+    assert!(!pics.exists());
     // py-motmetrics' protocol has no such matching: refused.
     let err = common::failure_stderr(
         eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
