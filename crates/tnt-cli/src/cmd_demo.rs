@@ -111,5 +111,9 @@ pub fn run(a: DemoArgs) -> Result<()> {
         );
     }
     println!("\nscene and results: {}", root.display());
+    let r = root.display();
+    println!(
+        "to look at them:\n  tnt eval --gt {r}/data --tracker {r}/tnt-motion-cost --tracker {r}/tnt --timeline {r}/pics   # then open {r}/pics/index.html\n  tnt render {r}/data/SYNTH-01 --tracker {r}/tnt --gt --out {r}/frames"
+    );
     Ok(())
 }

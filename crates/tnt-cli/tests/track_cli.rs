@@ -340,6 +340,21 @@ fn demo_prints_metrics() {
         .parse()
         .unwrap();
     assert!(hota > 60.0 && hota > base + 20.0, "{text}");
+    // The commands it suggests run as printed.
+    for prefix in ["  tnt eval ", "  tnt render "] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(prefix))
+            .unwrap_or_else(|| panic!("{prefix}: {text}"));
+        let args: Vec<&str> = line.split('#').next().unwrap().split_whitespace().collect();
+        success_stdout(tnt().args(&args[1..]));
+    }
+    assert!(dir.path().join("pics/index.html").exists());
+    assert!(dir
+        .path()
+        .join("pics/tnt-vs-tnt-motion-cost/SYNTH-01.svg")
+        .exists());
+    assert!(dir.path().join("frames/000300.jpg").exists());
 }
 
 #[test]
