@@ -514,12 +514,16 @@ fn run_appearance(
         .app
         .setup(&seqs)?
         .context("--arch appearance needs sequences with frame images and a re-ID model")?;
+    // The model reads the embeddings of its edges' tracklets alone. Unjittered (one edge round,
+    // and the held-out edges), those are made of the detections that pass the filtering; jittered
+    // boxes may pass where the originals did not, so more rounds embed every detection.
+    let training_kept = (a.edge_rounds <= 1).then_some(cfg);
     for d in data.iter_mut() {
-        d.emb = embed(a, &app, d, false, &read_frames(a, false))?;
+        d.emb = embed(a, &app, d, false, &read_frames(a, false), training_kept)?;
     }
     data.retain(|d| d.emb.is_some());
     if let Some(val) = held_out.as_mut() {
-        embed_held_out(a, &app, val)?;
+        embed_held_out(a, &app, val, Some(cfg))?;
     }
     let base = crate::nn::linear_model(a.base_model.as_deref(), crate::settings::Preset::Default)?;
     let model = fit_edge_model(
@@ -560,14 +564,17 @@ fn read_frames(a: &TrainArgs, held_out: bool) -> Vec<FrameSel> {
 }
 
 /// The re-ID embeddings of a sequence's detections (`gt` false) or gt boxes (`gt` true) in the
-/// frames `sels`, zeros elsewhere: only the rows an appearance model reads are computed. `None`
-/// without frame images.
+/// frames `sels`, zeros elsewhere: only the rows an appearance model reads are computed. With
+/// `kept`, of the detections only those that pass `tnt track`'s filtering with these settings
+/// ([`tnt_track::pipeline::used_detections`]): what the clean (unjittered) tracklets of those
+/// frames are made of. `None` without frame images.
 fn embed(
     a: &TrainArgs,
     app: &crate::appearance::Appearance,
     s: &SeqData,
     gt: bool,
     sels: &[FrameSel],
+    kept: Option<&tnt_track::TrackerConfig>,
 ) -> Result<Option<tnt_track::appearance::Embeddings>> {
     let ranges = sels
         .iter()
@@ -588,20 +595,31 @@ fn embed(
     } else {
         (s.seq.dir.join(&a.det), &s.dets[..])
     };
-    let needed: Vec<bool> = dets.iter().map(|d| wanted(d.frame)).collect();
+    let needed: Vec<bool> = match kept.filter(|_| !gt) {
+        Some(cfg) => {
+            let mut m = vec![false; dets.len()];
+            for &(lo, hi) in &ranges {
+                let used = tnt_track::pipeline::used_detections(dets, lo, hi, Some(s.image), cfg);
+                m.iter_mut().zip(used).for_each(|(m, u)| *m |= u);
+            }
+            m
+        }
+        None => dets.iter().map(|d| wanted(d.frame)).collect(),
+    };
     app.sequence(&s.seq, &path, dets, Some(&needed))
 }
 
-/// The `--val-data` sequences' detection embeddings (their --val-frames), for an appearance
-/// model: it validates on real embeddings only, so a sequence without frame images is an error
-/// that names it.
+/// The `--val-data` sequences' detection embeddings (their --val-frames; with `kept`, only those
+/// that pass the filtering, as in [`embed`]), for an appearance model: it validates on real
+/// embeddings only, so a sequence without frame images is an error that names it.
 fn embed_held_out(
     a: &TrainArgs,
     app: &crate::appearance::Appearance,
     val: &mut [SeqData],
+    kept: Option<&tnt_track::TrackerConfig>,
 ) -> Result<()> {
     for s in val.iter_mut() {
-        s.emb = embed(a, app, s, false, &read_frames(a, true))?;
+        s.emb = embed(a, app, s, false, &read_frames(a, true), kept)?;
         s.emb.as_ref().context("checked by need_images")?;
     }
     Ok(())
@@ -643,8 +661,8 @@ fn attach_appearance(
     let mut gt_emb = Vec::new();
     let frames = read_frames(a, false);
     for s in data.iter_mut() {
-        s.emb = embed(a, &app, s, false, &frames)?;
-        gt_emb.push(embed(a, &app, s, true, &frames)?);
+        s.emb = embed(a, &app, s, false, &frames, None)?;
+        gt_emb.push(embed(a, &app, s, true, &frames, None)?);
     }
     let (mut real, mut other) = (Vec::new(), Vec::new());
     let mut real_emb = Vec::new();
@@ -728,9 +746,9 @@ fn attach_appearance(
         data.extend(other);
     }
     if let Some(val) = held_out {
-        embed_held_out(a, &app, val)?;
+        embed_held_out(a, &app, val, None)?;
         for s in val.iter_mut() {
-            let gt = embed(a, &app, s, true, &read_frames(a, true))?
+            let gt = embed(a, &app, s, true, &read_frames(a, true), None)?
                 .context("embeddings of the gt boxes")?;
             let det = s.emb.as_ref().context("embeddings present")?;
             s.gt_rows = vec![rows(&gt)?];

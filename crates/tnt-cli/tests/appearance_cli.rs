@@ -267,7 +267,9 @@ fn appearance_models_validate_on_held_out_sequences_with_images() {
     let n = edges(&app, &format!("{val}, with appearance: "));
     assert!(n > 5, "{app}");
     assert_eq!(n, edges(&lin, &format!("{val}: ")), "{app}\n{lin}");
-    // Only the frames read were embedded: 1..100 and 640..700, not the 795 frames' 5,578 boxes.
+    // Only the frames read were embedded: 1..100 and 640..700, not the 795 frames' 5,578 boxes,
+    // and of those only the detections that pass the filtering (1,119 boxes lie in these frames;
+    // 786 of them pass).
     let needed: usize = app
         .lines()
         .filter(|l| l.contains("embeddings") && l.contains("needed="))
@@ -276,7 +278,7 @@ fn appearance_models_validate_on_held_out_sequences_with_images() {
             at.split(' ').next().unwrap().parse::<usize>().unwrap()
         })
         .sum();
-    assert!(needed > 500 && needed < 2000, "{app}");
+    assert!(needed > 500 && needed < 1000, "{app}");
     // TrackletNet with appearance rows validates on a held-out sequence's real embeddings,
     // through the training PCA; one without frame images stops the run before any embedding.
     let real = shared().join("MOT17-mini/train/MOT17-05-FRCNN");
