@@ -15,18 +15,27 @@ FILES = ["README.md"] + sorted("docs/" + f for f in os.listdir("docs") if f.ends
 
 
 @functools.lru_cache(maxsize=None)
-def anchors(path):
-    seen, out, code = collections.Counter(), set(), False
+def headings(path):
+    """Every heading of `path` outside code blocks, as (level, text)."""
+    code, out = False, []
     for line in open(path, encoding="utf-8"):
         if line.startswith("```"):
             code = not code
         m = None if code else re.match(r"^(#{1,6}) (.*)$", line)
         if m:
-            text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", m.group(2)).strip().lower()
-            a = re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
-            n = seen[a]
-            seen[a] += 1
-            out.add(a if n == 0 else f"{a}-{n}")
+            out.append((len(m.group(1)), m.group(2).strip()))
+    return tuple(out)
+
+
+@functools.lru_cache(maxsize=None)
+def anchors(path):
+    seen, out = collections.Counter(), set()
+    for _, h in headings(path):
+        text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", h).strip().lower()
+        a = re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+        n = seen[a]
+        seen[a] += 1
+        out.add(a if n == 0 else f"{a}-{n}")
     return out
 
 
@@ -45,17 +54,6 @@ for f in FILES:
             bad.append(f"{f}: {target}: no such heading in {dest}")
 
 
-def headings(path):
-    code, out = False, []
-    for line in open(path, encoding="utf-8"):
-        if line.startswith("```"):
-            code = not code
-        m = None if code else re.match(r"^#{2,3} (.*)$", line)
-        if m:
-            out.append(m.group(1).strip())
-    return out
-
-
 index = open("docs/README.md", encoding="utf-8").read()
 listed = 0
 for m in re.finditer(r"^## \[[^\]]+\]\(([^)]+)\)\n(.*?)(?=^## |\Z)", index, re.S | re.M):
@@ -66,7 +64,8 @@ for m in re.finditer(r"^## \[[^\]]+\]\(([^)]+)\)\n(.*?)(?=^## |\Z)", index, re.S
         continue
     names = [n.strip().rstrip(".").strip("*") for n in sec.group(1).split(" · ")]
     listed += len(names)
-    text, heads = open(f, encoding="utf-8").read(), headings(f)
+    text = open(f, encoding="utf-8").read()
+    heads = [h for level, h in headings(f) if level in (2, 3)]
     for h in heads:
         if h not in names:
             bad.append(f"docs/README.md: {f}: heading not in the index: {h}")

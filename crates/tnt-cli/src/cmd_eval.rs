@@ -298,6 +298,11 @@ fn write_timelines(
             );
         }
     }
+    // Each sequence's first scored frame, in its own numbering (the pictures' axes).
+    let firsts = gts
+        .iter()
+        .map(|gt| Ok(frames.resolve(gt.seq.info.seq_length)?.0))
+        .collect::<Result<Vec<u32>>>()?;
     let mut rows: Vec<(String, Vec<IndexCell>)> = base
         .sequences
         .iter()
@@ -313,12 +318,11 @@ fn write_timelines(
     };
     for r in results {
         columns.push(r.tracker.clone());
-        for ((gt, s), row) in gts.iter().zip(&r.sequences).zip(&mut rows) {
+        for ((&first, s), row) in firsts.iter().zip(&r.sequences).zip(&mut rows) {
             let tl = s
                 .timeline
                 .as_ref()
                 .context("built with EvalOptions::timeline")?;
-            let (first, _) = frames.resolve(gt.seq.info.seq_length)?;
             let title = format!("{}, {} ({frames})", s.name, r.tracker);
             let id = &s.metrics.identity;
             let svg = crate::timeline_plot::to_svg(tl, &title, first, id.idf1);
@@ -337,7 +341,7 @@ fn write_timelines(
     for r in rest {
         let sub = comparison_dir(&r.tracker, &base.tracker);
         columns.push(format!("{} against {}", r.tracker, base.tracker));
-        for (((gt, sa), sb), row) in gts
+        for (((&first, sa), sb), row) in firsts
             .iter()
             .zip(&base.sequences)
             .zip(&r.sequences)
@@ -349,7 +353,6 @@ fn write_timelines(
             let c = ta
                 .compare(tb)
                 .with_context(|| format!("{}: the two trackers' gt boxes differ", sa.name))?;
-            let (first, _) = frames.resolve(gt.seq.info.seq_length)?;
             let title = format!(
                 "{}, {} against {} ({frames})",
                 sa.name, r.tracker, base.tracker
