@@ -164,7 +164,12 @@ pub fn index_html(caption: &str, columns: &[String], rows: &[(String, Vec<IndexC
     }
     h.push_str("</tr>\n");
     for (seq, cells) in rows {
-        let _ = write!(h, "<tr><td><a href=\"#{0}\">{0}</a></td>", esc(seq));
+        let _ = write!(
+            h,
+            "<tr><td><a href=\"#{}\">{}</a></td>",
+            url_path(seq),
+            esc(seq)
+        );
         for c in cells {
             let _ = write!(
                 h,
