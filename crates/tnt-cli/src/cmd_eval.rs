@@ -20,6 +20,7 @@ Examples:
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --trackeval-out results  # TrackEval's files
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --timeline pics  # pics/a/<SEQ>.svg: identities kept and lost
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --tracker out/b --timeline pics  # and pics/b-vs-a/<SEQ>.svg
+  tnt eval --gt ../shared/data/MOT17/train --tracker out/a --breakdown --det det/det.txt  # where IDF1 is lost
   tnt eval --gt ../shared/data/MOT17/train --tracker out/a --tracker out/b --frames second-half \\
     --bootstrap 2000   # 95% intervals, and b's difference from a
 
@@ -79,6 +80,17 @@ pub struct EvalArgs {
     /// `DIR/index.html` lists and shows them all.
     #[arg(long, value_name = "DIR")]
     pub timeline: Option<PathBuf>,
+    /// Also say where each tracker's IDF1 is lost: every gt box classed as identity-true,
+    /// covered under another tracker identity, or missed (its identity never tracked, before its
+    /// track starts, after it ends, or inside its span), and every tracker box as identity-true
+    /// or not (its identity matched to no one or to someone else; on a person or on no one),
+    /// with what fixing each class would add to IDF1 (table and JSON).
+    #[arg(long)]
+    pub breakdown: bool,
+    /// With --breakdown: the detection file of each sequence (relative to its folder, e.g.
+    /// det/det.txt), to count which of the boxes in each class a detection covers.
+    #[arg(long, value_name = "PATH", requires = "breakdown")]
+    pub det: Option<PathBuf>,
     /// Write the output to this file (atomically) instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -167,7 +179,15 @@ pub fn run(a: EvalArgs) -> Result<()> {
         trackers = a.tracker.len(),
         "evaluating"
     );
-    let gts = tnt_mot::eval::load_all_gt(&seqs)?;
+    if a.breakdown && (a.protocol == Protocol::Motmetrics || matches!(a.format, Format::Csv)) {
+        bail!("--breakdown is given by the TrackEval protocol, as a table or JSON (not CSV)");
+    }
+    let mut gts = tnt_mot::eval::load_all_gt(&seqs)?;
+    if let Some(det) = &a.det {
+        for g in gts.iter_mut() {
+            g.load_detections(det)?;
+        }
+    }
     let opts = EvalOptions {
         benchmark: a.benchmark,
         frames: a.frames,
@@ -178,6 +198,7 @@ pub fn run(a: EvalArgs) -> Result<()> {
         },
         block_frames: a.bootstrap.and(a.blocks.scored_blocks()),
         timeline: a.timeline.is_some(),
+        breakdown: a.breakdown,
     };
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 {
@@ -239,6 +260,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
             if let Some(i) = &intervals {
                 t.push('\n');
                 t.push_str(&i.table("tracker", &names));
+            }
+            if a.breakdown {
+                t.push_str(&crate::breakdown_report::table(&results));
             }
             t
         }

@@ -474,6 +474,7 @@ fn score_sequence(
         numbering: Numbering::Original,
         block_frames,
         timeline: false,
+        breakdown: false,
     };
     Ok(tnt_mot::eval::eval_records(
         gt, &records, name, &opts, first, last,

@@ -2,6 +2,7 @@
 
 mod appearance;
 mod bench_features;
+mod breakdown_report;
 mod camera;
 mod cmd_bench;
 mod cmd_demo;

@@ -86,7 +86,12 @@ fn tracker_json(r: &TrackerResult, per_alpha: bool) -> Json {
     for s in &r.sequences {
         seqs.insert(s.name.clone(), metric_json(&s.metrics, per_alpha));
     }
-    json!({ "sequences": Json::Object(seqs), "combined": metric_json(&r.combined, per_alpha) })
+    let mut v =
+        json!({ "sequences": Json::Object(seqs), "combined": metric_json(&r.combined, per_alpha) });
+    if let (Some(b), Some(o)) = (crate::breakdown_report::json(r), v.as_object_mut()) {
+        o.insert("breakdown".into(), b);
+    }
+    v
 }
 
 /// JSON for one tracker, or `{"trackers": {NAME: ...}}` for several.

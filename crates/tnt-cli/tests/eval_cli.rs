@@ -603,3 +603,90 @@ fn identity_timelines_count_what_the_metrics_count() {
     );
     assert!(err.contains("--timeline"), "{err}");
 }
+
+#[test]
+fn breakdown_classes_add_up_to_the_metrics() {
+    let fixtures =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tnt-mot/tests/data/trackers");
+    let run = |format: &str| {
+        let mut c = eval(&shared().join("MOT17/train"), &fixtures.join("sort"));
+        c.arg("--tracker")
+            .arg(fixtures.join("bytetrack"))
+            .args(["--seqs", "MOT17-09-FRCNN,MOT17-13-FRCNN"])
+            .args([
+                "--frames",
+                "second-half",
+                "--breakdown",
+                "--det",
+                "det/det.txt",
+            ])
+            .args(["--format", format]);
+        c
+    };
+    let v = json_output(&mut run("json"));
+    for tracker in ["sort", "bytetrack"] {
+        let t = &v["trackers"][tracker];
+        let b = &t["breakdown"];
+        assert_eq!(b["near_frames"], 15);
+        let mut seqs: Vec<&str> = t["sequences"]
+            .as_object()
+            .unwrap()
+            .keys()
+            .map(String::as_str)
+            .collect();
+        seqs.push("COMBINED");
+        for seq in seqs {
+            let (m, b) = if seq == "COMBINED" {
+                (&t["combined"], &b["combined"])
+            } else {
+                (&t["sequences"][seq], &b["sequences"][seq])
+            };
+            let sum = |side: &str| -> i64 {
+                b[side]
+                    .as_object()
+                    .unwrap()
+                    .values()
+                    .map(|x| x.as_i64().unwrap())
+                    .sum()
+            };
+            let int = |k: &str| m[k].as_i64().unwrap();
+            assert_eq!(sum("gt"), int("GT_Dets"), "{tracker} {seq}");
+            assert_eq!(sum("tracker"), int("Dets"), "{tracker} {seq}");
+            assert_eq!(b["gt"]["identity_true"].as_i64(), Some(int("IDTP")));
+            assert_eq!(b["tracker"]["identity_true"].as_i64(), Some(int("IDTP")));
+            // The missed classes hold boxes that CLEAR leaves unmatched: at most its FN (an
+            // identity-true box can be unmatched too, where CLEAR gives its tracker box to
+            // another gt box).
+            let missed = sum("gt")
+                - b["gt"]["identity_true"].as_i64().unwrap()
+                - b["gt"]["other_identity"].as_i64().unwrap();
+            assert!(missed > 0 && missed <= int("CLR_FN"), "{tracker} {seq}");
+            for (k, n) in b["gt_detected"].as_object().unwrap() {
+                let d = n.as_i64().unwrap();
+                assert!(d <= b["gt"][k].as_i64().unwrap(), "{k}");
+            }
+            assert!(b["gt_detected"]["identity_true"].as_i64().unwrap() > 0);
+        }
+    }
+    // The table: both trackers, with the detections' column and the IDF1 on the IDTP rows.
+    let text =
+        String::from_utf8(run("table").assert().success().get_output().stdout.clone()).unwrap();
+    for tracker in ["sort", "bytetrack"] {
+        assert!(
+            text.contains(&format!("Where IDF1 is lost: {tracker} (2 sequences)")),
+            "{text}"
+        );
+    }
+    let idf1 = v["trackers"]["sort"]["combined"]["IDF1"].as_f64().unwrap();
+    assert!(text.contains(&format!("{:.2}", 100.0 * idf1)), "{text}");
+    assert!(
+        text.contains("with a detection") && text.contains("missed, its identity never tracked")
+    );
+    // CSV has no place for it, and --det needs --breakdown.
+    let err = common::failure_stderr(&mut run("csv"));
+    assert!(err.contains("--breakdown") && err.contains("CSV"), "{err}");
+    let err = common::failure_stderr(
+        eval(&shared().join("MOT17/train"), &fixtures.join("sort")).args(["--det", "det/det.txt"]),
+    );
+    assert!(err.contains("--breakdown"), "{err}");
+}

@@ -7,10 +7,13 @@ use rayon::prelude::*;
 
 use crate::benchmark::{FrameSel, SeqDir};
 use crate::error::{MotError, Result};
+use crate::metrics::breakdown::Breakdown;
 use crate::metrics::timeline::Timeline;
 use crate::metrics::{preprocess, Benchmark, Metrics, SeqData};
 use crate::motmetrics::MmCounts;
-use crate::records::{load_gt, load_tracks, GtLayout, GtRecord, TrackRecord};
+use crate::records::{
+    load_detections, load_gt, load_tracks, Detection, GtLayout, GtRecord, TrackRecord,
+};
 
 /// How frame numbers in a tracker file relate to the selected frames.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -39,6 +42,8 @@ pub struct EvalOptions {
     pub block_frames: Option<u32>,
     /// Also build each sequence's identity timeline ([`SeqResult::timeline`]).
     pub timeline: bool,
+    /// Also class every box by where the IDF1 loses it ([`SeqResult::breakdown`]).
+    pub breakdown: bool,
 }
 
 /// Ground truth of one sequence, loaded once and shared by every tracker scored on it.
@@ -50,6 +55,9 @@ pub struct GtSeq {
     pub records: Vec<GtRecord>,
     /// The layout the file used.
     pub layout: GtLayout,
+    /// The sequence's detections, if loaded ([`GtSeq::load_detections`]): the breakdown then
+    /// says which missed boxes a detection covers.
+    pub detections: Option<Vec<Detection>>,
 }
 
 impl GtSeq {
@@ -60,7 +68,49 @@ impl GtSeq {
             seq: seq.clone(),
             records,
             layout,
+            detections: None,
         })
+    }
+
+    /// Loads the detection file `det` (relative to the sequence folder, e.g. `det/det.txt`).
+    pub fn load_detections(&mut self, det: &Path) -> Result<()> {
+        let p = self.seq.dir.join(det);
+        self.detections = Some(load_detections(&p, Some(self.seq.info.seq_length))?);
+        Ok(())
+    }
+
+    /// For each gt box of `data` (this sequence's frames `first..=last`, preprocessed with the
+    /// records `g`), whether a detection covers it; `None` without detections.
+    fn covered(
+        &self,
+        g: &[GtRecord],
+        data: &SeqData,
+        (first, last): (u32, u32),
+        opts: &EvalOptions,
+    ) -> Result<Option<Vec<bool>>> {
+        let Some(dets) = &self.detections else {
+            return Ok(None);
+        };
+        // Each detection is a tracker box of its own identity, renumbered like the gt.
+        let recs: Vec<TrackRecord> = dets
+            .iter()
+            .filter(|d| (first..=last).contains(&d.frame))
+            .enumerate()
+            .map(|(k, d)| TrackRecord {
+                frame: d.frame - (first - 1),
+                id: k as i64 + 1,
+                bbox: d.bbox,
+                score: d.score,
+            })
+            .collect();
+        let dd = prepare(self, g, &recs, last - first + 1, opts)?;
+        if dd.num_gt_dets != data.num_gt_dets {
+            return Err(MotError::Invalid(format!(
+                "{}: the gt boxes scored against the detections differ from those scored against the tracker",
+                self.seq.gt_path().display()
+            )));
+        }
+        Ok(Some(Breakdown::covered(&dd)))
     }
 
     /// The benchmark rules that apply, given an explicit choice or none.
@@ -85,6 +135,8 @@ pub struct SeqResult {
     pub blocks: Vec<Metrics>,
     /// With [`EvalOptions::timeline`], where identities are kept and lost (else `None`).
     pub timeline: Option<Timeline>,
+    /// With [`EvalOptions::breakdown`], every box's class (else `None`).
+    pub breakdown: Option<Breakdown>,
 }
 
 /// The result of one tracker over a set of sequences.
@@ -168,6 +220,13 @@ pub fn eval_records(
     let data = prepare(gt, &g, &trk, n, opts)?;
     let metrics = Metrics::eval(&data);
     let timeline = opts.timeline.then(|| Timeline::eval(&data));
+    let breakdown = match opts.breakdown {
+        true => {
+            let covered = gt.covered(&g, &data, (first, last), opts)?;
+            Some(Breakdown::eval(&data, covered.as_deref()))
+        }
+        false => None,
+    };
     drop(data);
     let blocks = match opts.block_frames {
         Some(k) => {
@@ -200,6 +259,7 @@ pub fn eval_records(
         numbering,
         blocks,
         timeline,
+        breakdown,
     })
 }
 

@@ -96,6 +96,7 @@ fn matches_trackeval_on_real_trackers() {
                     numbering: Numbering::Original,
                     block_frames: None,
                     timeline: false,
+                    breakdown: false,
                 };
                 let mut all = Vec::new();
                 for (g, t) in gts.iter().zip(&tracks) {

@@ -62,6 +62,13 @@ impl Clear {
         Clear::eval_with(d, |_, _, _| {})
     }
 
+    /// CLEAR's matches of `d` as (timestep, gt id, tracker id), relabelled ids, in time order.
+    pub(crate) fn matches(d: &SeqData) -> Vec<(u32, u32, u32)> {
+        let mut out = Vec::new();
+        Clear::eval_with(d, |t, gi, tj| out.push((t as u32, gi, tj)));
+        out
+    }
+
     /// [`Clear::eval`], calling `on_match(timestep, gt id, tracker id)` (relabelled ids) for every
     /// match it counts, in time order.
     pub fn eval_with(d: &SeqData, mut on_match: impl FnMut(usize, u32, u32)) -> Clear {

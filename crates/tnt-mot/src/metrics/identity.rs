@@ -66,6 +66,21 @@ impl Matching {
     }
 }
 
+/// The tracker identity (relabelled) that the IDF1 matching gives each gt identity (relabelled),
+/// if any; all `None` when either side has no boxes.
+pub(crate) fn assigned(d: &SeqData) -> Vec<Option<u32>> {
+    let mut out = vec![None; d.num_gt_ids];
+    if d.num_gt_dets > 0 && d.num_tracker_dets > 0 {
+        let m = Matching::of(d);
+        for &k in &m.chosen {
+            if m.potential[k] > 0.0 {
+                out[m.ends[k].0] = Some(m.ends[k].1 as u32);
+            }
+        }
+    }
+    out
+}
+
 impl Identity {
     /// Evaluates one preprocessed sequence: TrackEval's min-cost bipartite identity matching, solved
     /// exactly per connected component of the overlapping (gt, tracker) pairs.

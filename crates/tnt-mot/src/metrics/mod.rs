@@ -1,6 +1,7 @@
 //! The official MOT metrics, one file per metric as in TrackEval, over preprocessed sequences.
 
 pub mod assign;
+pub mod breakdown;
 pub mod clear;
 pub mod count;
 pub mod hota;

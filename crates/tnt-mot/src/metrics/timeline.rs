@@ -5,7 +5,7 @@
 //! identity switch.
 
 use super::clear::Clear;
-use super::identity::{Matching, THRESHOLD};
+use super::identity::{assigned, THRESHOLD};
 use super::preprocess::SeqData;
 
 /// What happened to one gt box.
@@ -48,19 +48,10 @@ impl Timeline {
     pub fn eval(d: &SeqData) -> Timeline {
         let ng = d.num_gt_ids;
         // The IDF1 matching: which tracker identity each gt identity gets.
-        let mut assigned: Vec<Option<u32>> = vec![None; ng];
-        if d.num_gt_dets > 0 && d.num_tracker_dets > 0 {
-            let m = Matching::of(d);
-            for &k in &m.chosen {
-                if m.potential[k] > 0.0 {
-                    assigned[m.ends[k].0] = Some(m.ends[k].1 as u32);
-                }
-            }
-        }
+        let assigned = assigned(d);
         let mut buf = Vec::new();
         // CLEAR's matches, frame by frame.
-        let mut clear: Vec<(u32, u32, u32)> = Vec::new();
-        Clear::eval_with(d, |t, gi, tj| clear.push((t as u32, gi, tj)));
+        let clear = Clear::matches(d);
         let mut tracks: Vec<GtTimeline> = (0..ng)
             .map(|g| GtTimeline {
                 id: d.gt_label(g),
