@@ -185,7 +185,13 @@ pub fn run(a: EvalArgs) -> Result<()> {
     let mut gts = tnt_mot::eval::load_all_gt(&seqs)?;
     if let Some(det) = &a.det {
         for g in gts.iter_mut() {
-            g.load_detections(det)?;
+            g.load_detections(det).with_context(|| {
+                format!(
+                    "--det {}: the detections of {}",
+                    det.display(),
+                    g.seq.name()
+                )
+            })?;
         }
     }
     let opts = EvalOptions {
