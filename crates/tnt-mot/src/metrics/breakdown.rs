@@ -3,7 +3,7 @@
 //! the metrics compute them. The gt classes sum to GT_Dets and the tracker classes to Dets; the
 //! identity-true class of each side is the IDTP, so the other classes split the IDFN and the IDFP.
 
-use super::clear::Clear;
+use super::clear::StepMatches;
 use super::identity::{assigned, THRESHOLD};
 use super::preprocess::SeqData;
 
@@ -135,27 +135,23 @@ impl Breakdown {
                 *s = (s.0.min(t as u32), s.1.max(t as u32));
             }
         }
-        let clear = Clear::matches(d);
+        let clear = StepMatches::of(d);
         let mut out = Breakdown {
             detected: covered.map(|_| [0; 8]),
             ..Breakdown::default()
         };
-        let (mut c, mut k) = (0, 0);
+        let mut k = 0;
         for t in 0..d.num_timesteps {
             let ts = d.timestep(t, &mut buf);
             let m = ts.trk_ids.len();
-            let c0 = c;
-            while c < clear.len() && clear[c].0 as usize == t {
-                c += 1;
-            }
-            let matched = &clear[c0..c];
+            let matched = clear.at(t);
             for (i, &gi) in ts.gt_ids.iter().enumerate() {
                 let own = to_trk[gi as usize];
                 let covers = |j: usize| ts.sim[i * m + j] >= THRESHOLD;
                 let class = if own.is_some_and(|a| (0..m).any(|j| ts.trk_ids[j] == a && covers(j)))
                 {
                     GtClass::IdTrue
-                } else if matched.iter().any(|&(_, mg, _)| mg == gi) {
+                } else if matched.iter().any(|&(mg, _)| mg == gi) {
                     GtClass::OtherIdentity
                 } else {
                     match own.map(|a| span[a as usize]) {
@@ -185,7 +181,7 @@ impl Breakdown {
                 k += 1;
             }
             for (j, &tj) in ts.trk_ids.iter().enumerate() {
-                let on_person = matched.iter().any(|&(_, _, mt)| mt == tj);
+                let on_person = matched.iter().any(|&(_, mt)| mt == tj);
                 let class = match to_gt[tj as usize] {
                     Some(g) => {
                         let own = ts
@@ -213,18 +209,13 @@ impl Breakdown {
     /// For each gt box of `dets` (preprocessed with detections in the tracker's place, each with
     /// its own id), in timestep order and then file order, whether CLEAR matches a detection to it.
     pub fn covered(dets: &SeqData) -> Vec<bool> {
-        let clear = Clear::matches(dets);
+        let clear = StepMatches::of(dets);
         let mut out = Vec::with_capacity(dets.num_gt_dets);
         let mut buf = Vec::new();
-        let mut c = 0;
         for t in 0..dets.num_timesteps {
-            let ts = dets.timestep(t, &mut buf);
-            let c0 = c;
-            while c < clear.len() && clear[c].0 as usize == t {
-                c += 1;
-            }
-            for &gi in ts.gt_ids {
-                out.push(clear[c0..c].iter().any(|&(_, mg, _)| mg == gi));
+            let matched = clear.at(t);
+            for &gi in dets.timestep(t, &mut buf).gt_ids {
+                out.push(matched.iter().any(|&(mg, _)| mg == gi));
             }
         }
         out

@@ -56,17 +56,40 @@ pub struct Clear {
 /// Match threshold on IoU.
 const THRESHOLD: f64 = 0.5;
 
+/// CLEAR's matches of a sequence, timestep by timestep.
+pub(crate) struct StepMatches {
+    /// (gt id, tracker id) of every match, relabelled ids, in time order.
+    pairs: Vec<(u32, u32)>,
+    /// Where each timestep's matches start in `pairs`, and where the last one's end.
+    off: Vec<usize>,
+}
+
+impl StepMatches {
+    /// The matches [`Clear::eval`] counts on `d`.
+    pub(crate) fn of(d: &SeqData) -> StepMatches {
+        let mut pairs = Vec::new();
+        let mut off = vec![0; d.num_timesteps + 1];
+        Clear::eval_with(d, |t, gi, tj| {
+            pairs.push((gi, tj));
+            off[t + 1] = pairs.len();
+        });
+        // A timestep without matches ends where the one before it does.
+        for t in 1..off.len() {
+            off[t] = off[t].max(off[t - 1]);
+        }
+        StepMatches { pairs, off }
+    }
+
+    /// The (gt id, tracker id) matches of timestep `t`.
+    pub(crate) fn at(&self, t: usize) -> &[(u32, u32)] {
+        &self.pairs[self.off[t]..self.off[t + 1]]
+    }
+}
+
 impl Clear {
     /// Evaluates one preprocessed sequence.
     pub fn eval(d: &SeqData) -> Clear {
         Clear::eval_with(d, |_, _, _| {})
-    }
-
-    /// CLEAR's matches of `d` as (timestep, gt id, tracker id), relabelled ids, in time order.
-    pub(crate) fn matches(d: &SeqData) -> Vec<(u32, u32, u32)> {
-        let mut out = Vec::new();
-        Clear::eval_with(d, |t, gi, tj| out.push((t as u32, gi, tj)));
-        out
     }
 
     /// [`Clear::eval`], calling `on_match(timestep, gt id, tracker id)` (relabelled ids) for every

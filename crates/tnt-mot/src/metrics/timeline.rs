@@ -4,7 +4,7 @@
 //! identity (CLEAR's match of that frame), and which are missed; and where CLEAR counts an
 //! identity switch.
 
-use super::clear::Clear;
+use super::clear::StepMatches;
 use super::identity::{assigned, THRESHOLD};
 use super::preprocess::SeqData;
 
@@ -51,7 +51,7 @@ impl Timeline {
         let assigned = assigned(d);
         let mut buf = Vec::new();
         // CLEAR's matches, frame by frame.
-        let clear = Clear::matches(d);
+        let clear = StepMatches::of(d);
         let mut tracks: Vec<GtTimeline> = (0..ng)
             .map(|g| GtTimeline {
                 id: d.gt_label(g),
@@ -61,21 +61,17 @@ impl Timeline {
             })
             .collect();
         let mut last = vec![None::<u32>; ng];
-        let mut c = 0;
         for t in 0..d.num_timesteps {
             let ts = d.timestep(t, &mut buf);
             let m = ts.trk_ids.len();
-            let c0 = c;
-            while c < clear.len() && clear[c].0 as usize == t {
-                let (_, gi, tj) = clear[c];
+            let matched = clear.at(t);
+            for &(gi, tj) in matched {
                 let g = gi as usize;
                 if last[g].is_some_and(|l| l != tj) {
                     tracks[g].switches.push(t as u32);
                 }
                 last[g] = Some(tj);
-                c += 1;
             }
-            let matched = &clear[c0..c];
             for (i, &gi) in ts.gt_ids.iter().enumerate() {
                 let g = gi as usize;
                 let own = assigned[g].is_some_and(|a| {
@@ -86,7 +82,7 @@ impl Timeline {
                 });
                 let state = if own {
                     BoxState::True
-                } else if matched.iter().any(|&(_, mg, _)| mg == gi) {
+                } else if matched.iter().any(|&(mg, _)| mg == gi) {
                     BoxState::Other
                 } else {
                     BoxState::Missed
@@ -215,6 +211,7 @@ impl Comparison {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::clear::Clear;
     use crate::metrics::identity::Identity;
     use crate::metrics::preprocess::preprocess;
     use crate::metrics::preprocess::tests::{gt, trk};
