@@ -57,9 +57,10 @@ pub fn table(results: &[TrackerResult]) -> String {
             out,
             "{:<label_w$}{:>8}{:>9}{:>15}",
             format!(
-                "Where IDF1 is lost: {} ({} sequences)",
+                "Where IDF1 is lost: {} ({} sequence{})",
                 r.tracker,
-                r.sequences.len()
+                r.sequences.len(),
+                if r.sequences.len() == 1 { "" } else { "s" }
             ),
             "boxes",
             "share",

@@ -22,6 +22,7 @@ use crate::settings;
 #[command(after_help = "\
 Examples:
   tnt track ../shared/data/MOT17/train --out out/tnt --frames second-half --eval
+  tnt track ../shared/data/MOT17/train --out out/tnt --eval --breakdown   # and where IDF1 is lost
   tnt track ../shared/data/MOT15/train/PETS09-S2L1 --out out/pets --set max_gap=30 --set smooth=2
   tnt track my-detections.txt --out out/mine     # a bare MOTChallenge det file, no seqinfo.ini
   tnt track street.mp4 --det street-dets.txt --out out/street   # a video and its detections
@@ -77,6 +78,10 @@ pub struct TrackArgs {
     /// Score the output against gt/gt.txt right after tracking (same frames).
     #[arg(long)]
     pub eval: bool,
+    /// With --eval: also say where the IDF1 is lost, box by box, and which of the lost boxes this
+    /// run's detections cover (as `tnt eval --breakdown --det`).
+    #[arg(long, requires = "eval")]
+    pub breakdown: bool,
     /// Also write each sequence's tracklet graph to `DIR/<SEQ>.txt`, for analysis: one line per
     /// tracklet box (`T tracklet frame x y w h`), per edge (`E tracklet tracklet cost`) and per
     /// trajectory (`C trajectory tracklets...`, the chosen links).
@@ -432,13 +437,22 @@ pub fn run(a: TrackArgs) -> Result<()> {
         out.display()
     );
     if a.eval {
-        let gts = tnt_mot::eval::load_all_gt(&seqs).context("--eval needs gt/gt.txt")?;
+        let mut gts = tnt_mot::eval::load_all_gt(&seqs).context("--eval needs gt/gt.txt")?;
+        if a.breakdown {
+            for g in gts.iter_mut() {
+                g.load_detections(&det)?;
+            }
+        }
         let opts = EvalOptions {
             frames: a.frames,
+            breakdown: a.breakdown,
             ..Default::default()
         };
         let res = tnt_mot::evaluate(&gts, &[out.to_path_buf()], &opts, &|| {})?;
         print!("{}", crate::report::to_table(&res));
+        if a.breakdown {
+            print!("{}", crate::breakdown_report::table(&res));
+        }
     }
     Ok(())
 }

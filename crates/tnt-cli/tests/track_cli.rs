@@ -78,6 +78,44 @@ fn real_sequences_stay_above_a_floor_and_runs_are_deterministic() {
     );
 }
 
+#[test]
+fn eval_breakdown_scores_the_run_with_its_own_detections() {
+    let seq = shared().join("MOT17/train/MOT17-09-FRCNN");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let text = success_stdout(track(&seq, &out).args([
+        "--frames",
+        "second-half",
+        "--eval",
+        "--breakdown",
+    ]));
+    // The metrics table, then where the IDF1 is lost, with the detections' column.
+    assert!(text.contains("IDF1"), "{text}");
+    let at = text
+        .find("Where IDF1 is lost: out (1 sequence)")
+        .expect(&text);
+    assert!(text[at..].contains("with a detection"), "{text}");
+    // The same as scoring the written files with tnt eval.
+    let scored = success_stdout(
+        tnt()
+            .args([
+                "eval",
+                "--frames",
+                "second-half",
+                "--breakdown",
+                "--det",
+                "det/det.txt",
+            ])
+            .arg("--gt")
+            .arg(&seq)
+            .arg("--tracker")
+            .arg(&out),
+    );
+    assert_eq!(text[at..], scored[scored.find("Where IDF1").unwrap()..]);
+    let err = failure_stderr(track(&seq, &dir.path().join("x")).arg("--breakdown"));
+    assert!(err.contains("--eval"), "{err}");
+}
+
 /// `tnt track <seq> --out <out>`, to which a test adds options.
 fn track(seq: &Path, out: &Path) -> assert_cmd::Command {
     track_on(None, seq, out)
