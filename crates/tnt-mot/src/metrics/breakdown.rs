@@ -6,6 +6,7 @@
 use super::clear::StepMatches;
 use super::identity::{assigned, THRESHOLD};
 use super::preprocess::SeqData;
+use super::timeline::{box_state, BoxState};
 
 /// A missed gt box this many frames or fewer before its tracker identity's first box (or after
 /// its last) counts as near that start (or end).
@@ -147,14 +148,10 @@ impl Breakdown {
             let matched = clear.at(t);
             for (i, &gi) in ts.gt_ids.iter().enumerate() {
                 let own = to_trk[gi as usize];
-                let covers = |j: usize| ts.sim[i * m + j] >= THRESHOLD;
-                let class = if own.is_some_and(|a| (0..m).any(|j| ts.trk_ids[j] == a && covers(j)))
-                {
-                    GtClass::IdTrue
-                } else if matched.iter().any(|&(mg, _)| mg == gi) {
-                    GtClass::OtherIdentity
-                } else {
-                    match own.map(|a| span[a as usize]) {
+                let class = match box_state(&ts, i, own, matched) {
+                    BoxState::True => GtClass::IdTrue,
+                    BoxState::Other => GtClass::OtherIdentity,
+                    BoxState::Missed => match own.map(|a| span[a as usize]) {
                         None => GtClass::NeverTracked,
                         Some((s0, _)) if (t as u32) < s0 => {
                             if s0 - t as u32 <= NEAR_FRAMES {
@@ -171,7 +168,7 @@ impl Breakdown {
                             }
                         }
                         Some(_) => GtClass::InsideSpan,
-                    }
+                    },
                 };
                 let at = class as usize;
                 out.gt[at] += 1;

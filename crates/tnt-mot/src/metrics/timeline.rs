@@ -6,7 +6,7 @@
 
 use super::clear::StepMatches;
 use super::identity::{assigned, THRESHOLD};
-use super::preprocess::SeqData;
+use super::preprocess::{SeqData, Timestep};
 
 /// What happened to one gt box.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,8 +43,8 @@ pub struct Timeline {
 
 impl Timeline {
     /// Builds the timeline of `d` with the IDF1 matching and CLEAR's per-frame matches as
-    /// [`super::identity::Identity::eval`] and [`Clear::eval`] compute them: the `True` boxes
-    /// number exactly the IDTP, and the switches the IDSW.
+    /// [`super::identity::Identity::eval`] and [`super::clear::Clear::eval`] compute them: the
+    /// `True` boxes number exactly the IDTP, and the switches the IDSW.
     pub fn eval(d: &SeqData) -> Timeline {
         let ng = d.num_gt_ids;
         // The IDF1 matching: which tracker identity each gt identity gets.
@@ -63,7 +63,6 @@ impl Timeline {
         let mut last = vec![None::<u32>; ng];
         for t in 0..d.num_timesteps {
             let ts = d.timestep(t, &mut buf);
-            let m = ts.trk_ids.len();
             let matched = clear.at(t);
             for &(gi, tj) in matched {
                 let g = gi as usize;
@@ -74,19 +73,7 @@ impl Timeline {
             }
             for (i, &gi) in ts.gt_ids.iter().enumerate() {
                 let g = gi as usize;
-                let own = assigned[g].is_some_and(|a| {
-                    ts.trk_ids
-                        .iter()
-                        .enumerate()
-                        .any(|(j, &tj)| tj == a && ts.sim[i * m + j] >= THRESHOLD)
-                });
-                let state = if own {
-                    BoxState::True
-                } else if matched.iter().any(|&(mg, _)| mg == gi) {
-                    BoxState::Other
-                } else {
-                    BoxState::Missed
-                };
+                let state = box_state(&ts, i, assigned[g], matched);
                 tracks[g].boxes.push((t as u32, state));
             }
         }
@@ -108,6 +95,31 @@ impl Timeline {
     /// How many identity switches CLEAR counts.
     pub fn switches(&self) -> usize {
         self.tracks.iter().map(|g| g.switches.len()).sum()
+    }
+}
+
+/// What happened to gt box `i` of timestep `ts`: identity-true when the tracker identity `own`
+/// (the one the IDF1 matching gives its gt identity) covers it, else `Other` when CLEAR's
+/// matches of the timestep, `matched` (gt id, tracker id), give it a box, else `Missed`.
+pub(crate) fn box_state(
+    ts: &Timestep<'_>,
+    i: usize,
+    own: Option<u32>,
+    matched: &[(u32, u32)],
+) -> BoxState {
+    let m = ts.trk_ids.len();
+    let covered = own.is_some_and(|a| {
+        ts.trk_ids
+            .iter()
+            .enumerate()
+            .any(|(j, &tj)| tj == a && ts.sim[i * m + j] >= THRESHOLD)
+    });
+    if covered {
+        BoxState::True
+    } else if matched.iter().any(|&(mg, _)| mg == ts.gt_ids[i]) {
+        BoxState::Other
+    } else {
+        BoxState::Missed
     }
 }
 
