@@ -184,15 +184,8 @@ pub fn run(a: EvalArgs) -> Result<()> {
     }
     let mut gts = tnt_mot::eval::load_all_gt(&seqs)?;
     if let Some(det) = &a.det {
-        for g in gts.iter_mut() {
-            g.load_detections(det).with_context(|| {
-                format!(
-                    "--det {}: the detections of {}",
-                    det.display(),
-                    g.seq.name()
-                )
-            })?;
-        }
+        tnt_mot::eval::load_all_detections(&mut gts, det)
+            .with_context(|| format!("--det {}", det.display()))?;
     }
     let opts = EvalOptions {
         benchmark: a.benchmark,

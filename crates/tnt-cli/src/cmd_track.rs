@@ -439,9 +439,7 @@ pub fn run(a: TrackArgs) -> Result<()> {
     if a.eval {
         let mut gts = tnt_mot::eval::load_all_gt(&seqs).context("--eval needs gt/gt.txt")?;
         if a.breakdown {
-            for g in gts.iter_mut() {
-                g.load_detections(&det)?;
-            }
+            tnt_mot::eval::load_all_detections(&mut gts, &det)?;
         }
         let opts = EvalOptions {
             frames: a.frames,

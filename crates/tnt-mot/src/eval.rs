@@ -446,3 +446,12 @@ fn tracker_name(dir: &Path) -> String {
 pub fn load_all_gt(seqs: &[SeqDir]) -> Result<Vec<GtSeq>> {
     seqs.par_iter().map(GtSeq::load).collect()
 }
+
+/// Loads every sequence's detection file `det` (relative to its folder) in parallel
+/// ([`GtSeq::load_detections`]); an error names the sequence.
+pub fn load_all_detections(gts: &mut [GtSeq], det: &Path) -> Result<()> {
+    gts.par_iter_mut().try_for_each(|g| {
+        g.load_detections(det)
+            .map_err(|e| MotError::Invalid(format!("the detections of {}: {e}", g.seq.name())))
+    })
+}
