@@ -183,10 +183,6 @@ pub fn run(a: EvalArgs) -> Result<()> {
         bail!("--breakdown is given by the TrackEval protocol, as a table or JSON (not CSV)");
     }
     let mut gts = tnt_mot::eval::load_all_gt(&seqs)?;
-    if let Some(det) = &a.det {
-        tnt_mot::eval::load_all_detections(&mut gts, det)
-            .with_context(|| format!("--det {}", det.display()))?;
-    }
     let opts = EvalOptions {
         benchmark: a.benchmark,
         frames: a.frames,
@@ -199,6 +195,10 @@ pub fn run(a: EvalArgs) -> Result<()> {
         timeline: a.timeline.is_some(),
         breakdown: a.breakdown,
     };
+    if let Some(det) = &a.det {
+        tnt_mot::eval::load_all_detections(&mut gts, det, &opts)
+            .with_context(|| format!("--det {}", det.display()))?;
+    }
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 {
         report::progress(jobs, "{bar:30} {pos}/{len} sequences scored")

@@ -438,14 +438,14 @@ pub fn run(a: TrackArgs) -> Result<()> {
     );
     if a.eval {
         let mut gts = tnt_mot::eval::load_all_gt(&seqs).context("--eval needs gt/gt.txt")?;
-        if a.breakdown {
-            tnt_mot::eval::load_all_detections(&mut gts, &det)?;
-        }
         let opts = EvalOptions {
             frames: a.frames,
             breakdown: a.breakdown,
             ..Default::default()
         };
+        if a.breakdown {
+            tnt_mot::eval::load_all_detections(&mut gts, &det, &opts)?;
+        }
         let res = tnt_mot::evaluate(&gts, &[out.to_path_buf()], &opts, &|| {})?;
         print!("{}", crate::report::to_table(&res));
         if a.breakdown {

@@ -11,9 +11,7 @@ use crate::metrics::breakdown::Breakdown;
 use crate::metrics::timeline::Timeline;
 use crate::metrics::{preprocess, Benchmark, Metrics, SeqData};
 use crate::motmetrics::MmCounts;
-use crate::records::{
-    load_detections, load_gt, load_tracks, Detection, GtLayout, GtRecord, TrackRecord,
-};
+use crate::records::{load_detections, load_gt, load_tracks, GtLayout, GtRecord, TrackRecord};
 
 /// How frame numbers in a tracker file relate to the selected frames.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -55,9 +53,19 @@ pub struct GtSeq {
     pub records: Vec<GtRecord>,
     /// The layout the file used.
     pub layout: GtLayout,
-    /// The sequence's detections, if loaded ([`GtSeq::load_detections`]): the breakdown then
-    /// says which missed boxes a detection covers.
-    pub detections: Option<Vec<Detection>>,
+    /// Which gt boxes the sequence's detections cover, if loaded ([`GtSeq::load_detections`]):
+    /// the breakdown then says which missed boxes a detection covers.
+    pub covered: Option<Covered>,
+}
+
+/// Which gt boxes of a frame selection a detection covers (CLEAR's one-to-one matching of the
+/// detections, IoU >= 0.5): computed once per sequence, for every tracker scored on it.
+#[derive(Debug, Clone)]
+pub struct Covered {
+    /// The selected frames `(first, last)`, in the sequence's numbering.
+    pub frames: (u32, u32),
+    /// Per preprocessed gt box of those frames (timestep order, then file order).
+    pub boxes: Vec<bool>,
 }
 
 impl GtSeq {
@@ -68,29 +76,17 @@ impl GtSeq {
             seq: seq.clone(),
             records,
             layout,
-            detections: None,
+            covered: None,
         })
     }
 
-    /// Loads the detection file `det` (relative to the sequence folder, e.g. `det/det.txt`).
-    pub fn load_detections(&mut self, det: &Path) -> Result<()> {
-        let p = self.seq.dir.join(det);
-        self.detections = Some(load_detections(&p, Some(self.seq.info.seq_length))?);
-        Ok(())
-    }
-
-    /// For each gt box of `data` (this sequence's frames `first..=last`, preprocessed with the
-    /// records `g`), whether a detection covers it; `None` without detections.
-    fn covered(
-        &self,
-        g: &[GtRecord],
-        data: &SeqData,
-        (first, last): (u32, u32),
-        opts: &EvalOptions,
-    ) -> Result<Option<Vec<bool>>> {
-        let Some(dets) = &self.detections else {
-            return Ok(None);
-        };
+    /// Loads the detection file `det` (relative to the sequence folder, e.g. `det/det.txt`) and
+    /// finds which gt boxes of `opts.frames` (preprocessed by `opts.benchmark`'s rules) a
+    /// detection covers; the detections themselves are not kept.
+    pub fn load_detections(&mut self, det: &Path, opts: &EvalOptions) -> Result<()> {
+        let len = self.seq.info.seq_length;
+        let dets = load_detections(&self.seq.dir.join(det), Some(len))?;
+        let (first, last) = opts.frames.resolve(len)?;
         // Each detection is a tracker box of its own identity, renumbered like the gt.
         let recs: Vec<TrackRecord> = dets
             .iter()
@@ -103,14 +99,30 @@ impl GtSeq {
                 score: d.score,
             })
             .collect();
-        let dd = prepare(self, g, &recs, last - first + 1, opts)?;
-        if dd.num_gt_dets != data.num_gt_dets {
+        let g = crate::records::gt_window(&self.records, first, last);
+        let dd = prepare(self, &g, &recs, last - first + 1, opts)?;
+        self.covered = Some(Covered {
+            frames: (first, last),
+            boxes: Breakdown::covered(&dd),
+        });
+        Ok(())
+    }
+
+    /// The detection coverage of the gt boxes of `data` (frames `first..=last`), if loaded; an
+    /// error if it was found for other frames or other gt boxes.
+    fn covered_for(&self, data: &SeqData, frames: (u32, u32)) -> Result<Option<&[bool]>> {
+        let Some(c) = &self.covered else {
+            return Ok(None);
+        };
+        if c.frames != frames || c.boxes.len() != data.num_gt_dets {
             return Err(MotError::Invalid(format!(
-                "{}: the gt boxes scored against the detections differ from those scored against the tracker",
-                self.seq.gt_path().display()
+                "{}: the detections were matched to other gt boxes (frames {}..={}) than those scored",
+                self.seq.gt_path().display(),
+                c.frames.0,
+                c.frames.1
             )));
         }
-        Ok(Some(Breakdown::covered(&dd)))
+        Ok(Some(&c.boxes))
     }
 
     /// The benchmark rules that apply, given an explicit choice or none.
@@ -222,8 +234,8 @@ pub fn eval_records(
     let timeline = opts.timeline.then(|| Timeline::eval(&data));
     let breakdown = match opts.breakdown {
         true => {
-            let covered = gt.covered(&g, &data, (first, last), opts)?;
-            Some(Breakdown::eval(&data, covered.as_deref()))
+            let covered = gt.covered_for(&data, (first, last))?;
+            Some(Breakdown::eval(&data, covered))
         }
         false => None,
     };
@@ -447,11 +459,12 @@ pub fn load_all_gt(seqs: &[SeqDir]) -> Result<Vec<GtSeq>> {
     seqs.par_iter().map(GtSeq::load).collect()
 }
 
-/// Loads every sequence's detection file `det` (relative to its folder) in parallel
-/// ([`GtSeq::load_detections`]); an error names the sequence.
-pub fn load_all_detections(gts: &mut [GtSeq], det: &Path) -> Result<()> {
+/// Loads every sequence's detection file `det` (relative to its folder) and finds which gt boxes
+/// of `opts.frames` it covers, in parallel ([`GtSeq::load_detections`]); an error names the
+/// sequence.
+pub fn load_all_detections(gts: &mut [GtSeq], det: &Path, opts: &EvalOptions) -> Result<()> {
     gts.par_iter_mut().try_for_each(|g| {
-        g.load_detections(det)
+        g.load_detections(det, opts)
             .map_err(|e| MotError::Invalid(format!("the detections of {}: {e}", g.seq.name())))
     })
 }
