@@ -10,6 +10,7 @@ pub mod error;
 pub mod eval;
 pub mod metrics;
 pub mod motmetrics;
+pub mod occlude;
 pub mod records;
 pub mod rng;
 pub mod seqinfo;
