@@ -1,6 +1,8 @@
-//! `tnt synth moving-camera`: a moving-camera version of a real sequence with images. A virtual
-//! camera pans, zooms, shakes and tilts across every frame (a known transform per frame, by seed and
-//! speed); frames are resampled through it and ground truth and every detection file carried by it.
+//! `tnt synth`: sequences generated from real ones. `moving-camera` makes a moving-camera version
+//! of a sequence with images: a virtual camera pans, zooms, shakes and tilts across every frame (a
+//! known transform per frame, by seed and speed); frames are resampled through it and ground truth
+//! and every detection file carried by it. `occlude` makes copies of sequences with ground truth
+//! in which each person loses their detections over random runs of frames, as if hidden.
 
 use std::path::{Path, PathBuf};
 
@@ -16,6 +18,88 @@ use tnt_mot::{BBox, SeqDir};
 pub enum SynthCmd {
     /// Turn a sequence with images into a moving-camera version of itself.
     MovingCamera(MovingCameraArgs),
+    /// Copies of sequences in which every gt person loses their detections over random runs of
+    /// frames, as if hidden (the copies `tnt tune --occlude` tracks, as MOTChallenge folders).
+    Occlude(OccludeArgs),
+}
+
+/// How occluded copies hide people (shared by `tnt synth occlude` and `tnt tune --occlude`).
+#[derive(Args, Debug, Clone)]
+pub struct OcclusionArgs {
+    /// Mean number of hidden runs per 100 frames of a person's span (first to last detected
+    /// frame).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_rate, allow_negative_numbers = true)]
+    pub occlude_rate: f64,
+    /// Shortest and longest hidden run, in frames (A..B).
+    #[arg(long, default_value = "5..40", value_parser = parse_runs)]
+    pub occlude_frames: (u32, u32),
+    /// Seed of the runs (each copy of each sequence draws its own from it).
+    #[arg(long, default_value_t = 0)]
+    pub occlude_seed: u64,
+}
+
+impl OcclusionArgs {
+    /// The settings as `tnt_mot::occlude` takes them.
+    pub fn occlusion(&self) -> tnt_mot::occlude::Occlusion {
+        tnt_mot::occlude::Occlusion {
+            rate: self.occlude_rate,
+            frames: self.occlude_frames,
+        }
+    }
+}
+
+/// Parses `--occlude-rate`: a finite number >= 0.
+fn parse_rate(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected a number >= 0, got `{s}`")),
+    }
+}
+
+/// Parses `--occlude-frames` `A..B` (1 <= A <= B).
+fn parse_runs(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("expected A..B, two whole numbers with 1 <= A <= B, got `{s}`");
+    let (a, b) = s.split_once("..").ok_or_else(bad)?;
+    let a: u32 = a.trim().parse().map_err(|_| bad())?;
+    let b: u32 = b.trim().parse().map_err(|_| bad())?;
+    if a == 0 || a > b {
+        return Err(bad());
+    }
+    Ok((a, b))
+}
+
+/// Arguments of `tnt synth occlude`.
+#[derive(Args, Debug)]
+#[command(after_help = "\
+Example:
+  tnt synth occlude ../shared/data/MOT17/train --out data/occluded --copies 6
+
+Writes <out>/<SEQ>-occ<k>/ for k = 1..=--copies: seqinfo.ini (its name changed), gt/gt.txt as it
+was, and the --det file with the hidden detections left out. Each detection is matched one to one
+to the gt targets of its frame (pedestrians marked consider, IoU >= 0.5); every matched person then
+draws a Poisson number of runs (--occlude-rate per 100 frames of their span), each of a length
+uniform in --occlude-frames, and loses their matched detections inside them. False positives and
+detections of other classes are kept. Frame images are not copied: the copies are location only.
+The same inputs and seed give the same files.")]
+pub struct OccludeArgs {
+    /// Benchmark roots or sequence folders with gt/gt.txt (one or more).
+    #[arg(required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Only these sequences, comma-separated.
+    #[arg(long, value_delimiter = ',')]
+    pub seqs: Option<Vec<String>>,
+    /// Output folder (each copy is written into a subfolder).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Detection file, relative to each sequence folder.
+    #[arg(long, default_value = "det/det.txt")]
+    pub det: PathBuf,
+    /// Copies per sequence.
+    #[arg(long, default_value_t = 6, value_parser = crate::at_least::<usize>(1))]
+    pub copies: usize,
+    /// How the runs are drawn.
+    #[command(flatten)]
+    pub occlusion: OcclusionArgs,
 }
 
 /// Arguments of `tnt synth moving-camera`.
@@ -55,7 +139,96 @@ pub struct MovingCameraArgs {
 pub fn run(c: SynthCmd) -> Result<()> {
     match c {
         SynthCmd::MovingCamera(a) => moving_camera(a),
+        SynthCmd::Occlude(a) => occlude(a),
     }
+}
+
+/// `tnt synth occlude`: writes each sequence's occluded copies.
+fn occlude(a: OccludeArgs) -> Result<()> {
+    let mut seqs: Vec<SeqDir> = Vec::new();
+    for root in &a.data {
+        seqs.extend(tnt_mot::discover(root, a.seqs.as_deref())?);
+    }
+    if seqs.is_empty() {
+        bail!("no sequences found");
+    }
+    let occ = a.occlusion.occlusion();
+    for seq in &seqs {
+        let gt = tnt_mot::GtSeq::load(seq).context("tnt synth occlude hides gt people")?;
+        let src = seq.dir.join(&a.det);
+        let dets = tnt_mot::records::load_detections(&src, Some(seq.info.seq_length))?;
+        let gt_text = std::fs::read(seq.gt_path())
+            .with_context(|| format!("reading {}", seq.gt_path().display()))?;
+        let copies = tnt_mot::occlude::copies(
+            &dets,
+            &gt.records,
+            &occ,
+            a.occlusion.occlude_seed,
+            seq.name(),
+            a.copies,
+        );
+        for (k, kept) in copies.iter().enumerate() {
+            let name = format!("{}-occ{}", seq.name(), k + 1);
+            let final_dir = a.out.join(&name);
+            let tmp = a.out.join(format!(".{name}.{}.tmp", std::process::id()));
+            if tmp.exists() {
+                std::fs::remove_dir_all(&tmp)?;
+            }
+            let mut det_text = String::with_capacity(kept.len() * 48);
+            for d in kept {
+                let b = d.bbox;
+                det_text.push_str(&format!(
+                    "{},-1,{},{},{},{},{},-1,-1,-1\n",
+                    d.frame, b.x, b.y, b.w, b.h, d.score
+                ));
+            }
+            let write = |rel: &Path, bytes: &[u8]| -> Result<()> {
+                let p = tmp.join(rel);
+                if let Some(dir) = p.parent() {
+                    std::fs::create_dir_all(dir)
+                        .with_context(|| format!("creating {}", dir.display()))?;
+                }
+                Ok(tnt_mot::records::write_atomic(&p, bytes)?)
+            };
+            write(
+                Path::new("seqinfo.ini"),
+                seqinfo_named(&seq.info, &name).as_bytes(),
+            )?;
+            write(Path::new("gt/gt.txt"), &gt_text)?;
+            write(&a.det, det_text.as_bytes())?;
+            if final_dir.exists() {
+                std::fs::remove_dir_all(&final_dir)
+                    .with_context(|| format!("replacing {}", final_dir.display()))?;
+            }
+            std::fs::rename(&tmp, &final_dir)
+                .with_context(|| format!("moving into {}", final_dir.display()))?;
+        }
+        let kept: usize = copies.iter().map(Vec::len).sum();
+        println!(
+            "{}: wrote {} copies to {} (they keep {:.1}% of its {} detections)",
+            seq.name(),
+            a.copies,
+            a.out.display(),
+            100.0 * kept as f64 / (dets.len() * a.copies).max(1) as f64,
+            dets.len()
+        );
+    }
+    Ok(())
+}
+
+/// A `seqinfo.ini` for a copy of the sequence `info` describes, named `name`.
+fn seqinfo_named(info: &tnt_mot::SeqInfo, name: &str) -> String {
+    let mut ini = format!(
+        "[Sequence]\nname={name}\nimDir={}\nseqLength={}\nimExt={}\n",
+        info.im_dir, info.seq_length, info.im_ext
+    );
+    if let Some(r) = info.frame_rate {
+        ini.push_str(&format!("frameRate={r}\n"));
+    }
+    if let (Some(w), Some(h)) = (info.im_width, info.im_height) {
+        ini.push_str(&format!("imWidth={w}\nimHeight={h}\n"));
+    }
+    ini
 }
 
 /// Carries every box row of a MOT text file through the per-frame transforms.

@@ -194,10 +194,26 @@ pub fn track_sequence(
     app: AppearanceUse,
     camera_cache: Option<&Path>,
 ) -> Result<tnt_track::TrackOutput> {
+    let det_path = seq.dir.join(det);
+    let dets = tnt_mot::records::load_detections(&det_path, Some(seq.info.seq_length))?;
+    track_detections(seq, &det_path, dets, frames, cfg, scorer, app, camera_cache)
+}
+
+/// [`track_sequence`] on detections already read (from `det_path`, which names them in the
+/// embedding cache), as `tnt tune --occlude` tracks its occluded copies.
+#[allow(clippy::too_many_arguments)]
+pub fn track_detections(
+    seq: &SeqDir,
+    det_path: &Path,
+    mut dets: Vec<tnt_mot::Detection>,
+    frames: FrameSel,
+    cfg: &TrackerConfig,
+    scorer: &dyn EdgeScorer,
+    app: AppearanceUse,
+    camera_cache: Option<&Path>,
+) -> Result<tnt_track::TrackOutput> {
     let len = seq.info.seq_length;
     let (first, last) = frames.resolve(len)?;
-    let det_path = seq.dir.join(det);
-    let mut dets = tnt_mot::records::load_detections(&det_path, Some(len))?;
     if tnt_track::detections::normalise_scores(&mut dets, cfg.score_norm, cfg.rank_floor) {
         tracing::info!(seq = seq.name(), "detection scores rank-normalised to 0..1");
     }
@@ -232,7 +248,7 @@ pub fn track_sequence(
         Some((a, app_model)) => {
             let read = tnt_track::read_embeddings(&input, cfg, scorer, &motion, Some(app_model))
                 .map_err(|e| anyhow::anyhow!("{}: {e}", seq.name()))?;
-            a.sequence(seq, &det_path, &dets, Some(&read))?
+            a.sequence(seq, det_path, &dets, Some(&read))?
         }
         None => None,
     };

@@ -123,6 +123,15 @@ pub struct TuneArgs {
     /// The intervals' blocks, coverage and seed.
     #[command(flatten)]
     pub blocks: BlockArgs,
+    /// Also track this many occluded copies of every sequence at every point (0: none): the
+    /// copies lose each gt person's detections over random runs of frames, as if hidden, and
+    /// are tracked with the same edge models (with --refit, the held-out sequence's fold model,
+    /// fitted on the unchanged others). Their scores get columns of their own (oHOTA, ...).
+    #[arg(long, default_value_t = 0, value_name = "COPIES")]
+    pub occlude: usize,
+    /// With --occlude: how the copies' hidden runs are drawn.
+    #[command(flatten)]
+    pub occlusion: crate::cmd_synth::OcclusionArgs,
 }
 
 /// How `tnt tune` prints its points.
@@ -312,6 +321,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
         bail!("--refit leaves one sequence out: it needs at least two sequences");
     }
     let gts = tnt_mot::eval::load_all_gt(&seqs).context("tnt tune scores against gt/gt.txt")?;
+    let copies = occluded_copies(&a, &seqs, &gts)?;
     let jitter_power = match a.jitter_power {
         Some(p) => p,
         None => crate::nn::linear_model(None, a.preset)?.jitter_power,
@@ -334,6 +344,8 @@ pub fn run(a: TuneArgs) -> Result<()> {
     // Per point: the metrics of every sequence, in order, and with --ci its blocks' metrics.
     let mut scores: Vec<Vec<Metrics>> = Vec::with_capacity(pts.len());
     let mut blocks: Vec<Vec<Vec<Metrics>>> = Vec::with_capacity(pts.len());
+    // Per point: per sequence, the metrics of each of its occluded copies.
+    let mut occ_scores: Vec<Vec<Vec<Metrics>>> = Vec::with_capacity(pts.len());
     let block_frames = a.ci.and(a.blocks.scored_blocks());
     for p in &pts {
         let models = match &p.train {
@@ -376,31 +388,35 @@ pub fn run(a: TuneArgs) -> Result<()> {
                         &fold
                     }
                 };
-                let r = score_sequence(
-                    &seqs[k],
-                    &gts[k],
-                    &a.det,
-                    a.frames,
-                    block_frames,
-                    &p.track,
-                    scorer,
-                )?;
+                let score = |dets: Option<&[tnt_mot::Detection]>, blocks: Option<u32>| {
+                    score_sequence(
+                        &seqs[k], &gts[k], &a.det, a.frames, blocks, &p.track, scorer, dets,
+                    )
+                };
+                let r = score(None, block_frames)?;
+                let occluded = copies[k]
+                    .par_iter()
+                    .map(|d| Ok(score(Some(d), None)?.metrics))
+                    .collect::<Result<Vec<Metrics>>>()?;
                 bar.inc(1);
-                Ok(r)
+                Ok((r, occluded))
             })
-            .collect::<Result<Vec<tnt_mot::SeqResult>>>()?;
-        let (m, b): (Vec<Metrics>, Vec<Vec<Metrics>>) = per_seq
-            .into_iter()
-            .map(|r| {
-                let units = a.blocks.units(&r.metrics, r.blocks);
-                (r.metrics, units)
-            })
-            .unzip();
+            .collect::<Result<Vec<(tnt_mot::SeqResult, Vec<Metrics>)>>>()?;
+        let mut m = Vec::with_capacity(seqs.len());
+        let mut b = Vec::with_capacity(seqs.len());
+        let mut o = Vec::with_capacity(seqs.len());
+        for (r, occluded) in per_seq {
+            b.push(a.blocks.units(&r.metrics, r.blocks));
+            m.push(r.metrics);
+            o.push(occluded);
+        }
         scores.push(m);
         blocks.push(b);
+        occ_scores.push(o);
     }
     bar.finish_and_clear();
     let combined: Vec<Metrics> = scores.iter().map(|s| Metrics::combine(s)).collect();
+    let occluded = (a.occlude > 0).then(|| Occluded::new(&occ_scores));
     let best = best_point(&combined, a.rank);
     let intervals = match a.ci {
         Some(n) => {
@@ -413,7 +429,16 @@ pub fn run(a: TuneArgs) -> Result<()> {
         Format::Table => {
             print!(
                 "{}",
-                report(&a, &axes, &pts, &seqs, &scores, &combined, best)
+                report(
+                    &a,
+                    &axes,
+                    &pts,
+                    &seqs,
+                    &scores,
+                    &combined,
+                    occluded.as_ref(),
+                    best
+                )
             );
             if let Some(iv) = &intervals {
                 let names: Vec<String> = pts.iter().map(Point::label).collect();
@@ -422,7 +447,8 @@ pub fn run(a: TuneArgs) -> Result<()> {
         }
         Format::Csv => {
             let iv = intervals.as_ref();
-            print!("{}", csv(&axes, &pts, &seqs, &scores, &combined, iv));
+            let o = occluded.as_ref();
+            print!("{}", csv(&axes, &pts, &seqs, &scores, &combined, o, iv));
             eprintln!("best by {}: {}", a.rank.metric(), pts[best].label());
         }
     }
@@ -450,7 +476,8 @@ enum Models<'a> {
 
 /// Tracks `seq`'s `frames` with `cfg` and `scorer` (location only) and scores the result against
 /// `gt` as `tnt eval` scores the file `tnt track` writes (sorted, 3 decimals), and with
-/// `block_frames` its blocks too.
+/// `block_frames` its blocks too. `dets` replaces the detection file's boxes (an occluded copy).
+#[allow(clippy::too_many_arguments)]
 fn score_sequence(
     seq: &SeqDir,
     gt: &GtSeq,
@@ -459,10 +486,24 @@ fn score_sequence(
     block_frames: Option<u32>,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
+    dets: Option<&[tnt_mot::Detection]>,
 ) -> Result<tnt_mot::SeqResult> {
     let cache = crate::camera::cache_dir(false);
-    let out =
-        crate::cmd_track::track_sequence(seq, det, frames, cfg, scorer, None, cache.as_deref())?;
+    let out = match dets {
+        Some(d) => crate::cmd_track::track_detections(
+            seq,
+            &seq.dir.join(det),
+            d.to_vec(),
+            frames,
+            cfg,
+            scorer,
+            None,
+            cache.as_deref(),
+        )?,
+        None => {
+            crate::cmd_track::track_sequence(seq, det, frames, cfg, scorer, None, cache.as_deref())?
+        }
+    };
     let len = seq.info.seq_length;
     let (first, last) = frames.resolve(len)?;
     let name = Path::new(seq.name());
@@ -479,6 +520,64 @@ fn score_sequence(
     Ok(tnt_mot::eval::eval_records(
         gt, &records, name, &opts, first, last,
     )?)
+}
+
+/// `--occlude`: each sequence's occluded copies of its detections (none without --occlude).
+fn occluded_copies(
+    a: &TuneArgs,
+    seqs: &[SeqDir],
+    gts: &[GtSeq],
+) -> Result<Vec<Vec<Vec<tnt_mot::Detection>>>> {
+    let occ = a.occlusion.occlusion();
+    seqs.par_iter()
+        .zip(gts)
+        .map(|(seq, gt)| {
+            if a.occlude == 0 {
+                return Ok(Vec::new());
+            }
+            let path = seq.dir.join(&a.det);
+            let dets = tnt_mot::records::load_detections(&path, Some(seq.info.seq_length))?;
+            let copies = tnt_mot::occlude::copies(
+                &dets,
+                &gt.records,
+                &occ,
+                a.occlusion.occlude_seed,
+                seq.name(),
+                a.occlude,
+            );
+            let (all, kept) = (dets.len(), copies.iter().map(Vec::len).sum::<usize>());
+            tracing::info!(
+                seq = seq.name(),
+                "{} occluded copies keep {:.1}% of {all} detections",
+                a.occlude,
+                100.0 * kept as f64 / (all * a.occlude).max(1) as f64
+            );
+            Ok(copies)
+        })
+        .collect()
+}
+
+/// The points' scores on the occluded copies: per point, per sequence (its copies combined),
+/// and over every copy of every sequence.
+struct Occluded {
+    per_seq: Vec<Vec<Metrics>>,
+    combined: Vec<Metrics>,
+}
+
+impl Occluded {
+    /// Combines `scores` (per point, per sequence, per copy).
+    fn new(scores: &[Vec<Vec<Metrics>>]) -> Occluded {
+        Occluded {
+            per_seq: scores
+                .iter()
+                .map(|p| p.iter().map(|c| Metrics::combine(c)).collect())
+                .collect(),
+            combined: scores
+                .iter()
+                .map(|p| Metrics::combine_refs(&p.iter().flatten().collect::<Vec<_>>()))
+                .collect(),
+        }
+    }
 }
 
 /// The index of the point whose `combined` metrics score highest on `rank` (the first on a tie).
@@ -548,7 +647,9 @@ fn plot(
 }
 
 /// The table of points: one column per axis, then HOTA, IDF1, MOTA and IDSW of all sequences
-/// combined (and of each sequence with --per-seq), and the best point.
+/// combined (and of each sequence with --per-seq), the same on the occluded copies, and the best
+/// point.
+#[allow(clippy::too_many_arguments)]
 fn report(
     a: &TuneArgs,
     axes: &[Axis],
@@ -556,11 +657,15 @@ fn report(
     seqs: &[SeqDir],
     scores: &[Vec<Metrics>],
     combined: &[Metrics],
+    occluded: Option<&Occluded>,
     best: usize,
 ) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
     let _ = writeln!(out, "{}", headline(a, seqs.len(), pts.len()));
+    if occluded.is_some() {
+        let _ = writeln!(out, "{}", occlusion_line(a));
+    }
     let widths: Vec<usize> = axes
         .iter()
         .map(|(k, vs)| vs.iter().map(|v| v.len()).max().unwrap_or(0).max(k.len()) + 2)
@@ -579,19 +684,21 @@ fn report(
     for ((k, _), w) in axes.iter().zip(&widths) {
         let _ = write!(header, "{k:<w$}");
     }
-    let _ = writeln!(
+    let _ = write!(
         out,
         "{header}{:>8}{:>8}{:>8}{:>7}",
         "HOTA", "IDF1", "MOTA", "IDSW"
     );
-    let row = |out: &mut String, name: Option<&str>, p: &Point, m: &Metrics| {
-        if let Some(n) = name {
-            let _ = write!(out, "{n:<seq_w$}");
-        }
-        for ((_, v), w) in p.values.iter().zip(&widths) {
-            let _ = write!(out, "{v:<w$}");
-        }
-        let _ = writeln!(
+    if occluded.is_some() {
+        let _ = write!(
+            out,
+            "{:>9}{:>8}{:>8}{:>7}",
+            "oHOTA", "oIDF1", "oMOTA", "oIDSW"
+        );
+    }
+    out.push('\n');
+    let cells = |out: &mut String, m: &Metrics| {
+        let _ = write!(
             out,
             "{:>8.2}{:>8.2}{:>8.2}{:>7}",
             value(m, "HOTA"),
@@ -600,27 +707,69 @@ fn report(
             value(m, "IDSW")
         );
     };
-    for ((p, s), all) in pts.iter().zip(scores).zip(combined) {
-        if a.per_seq {
-            for (seq, m) in seqs.iter().zip(s) {
-                row(&mut out, Some(seq.name()), p, m);
+    let row =
+        |out: &mut String, name: Option<&str>, p: &Point, m: &Metrics, o: Option<&Metrics>| {
+            if let Some(n) = name {
+                let _ = write!(out, "{n:<seq_w$}");
             }
-            row(&mut out, Some("COMBINED"), p, all);
+            for ((_, v), w) in p.values.iter().zip(&widths) {
+                let _ = write!(out, "{v:<w$}");
+            }
+            cells(out, m);
+            if let Some(o) = o {
+                out.push(' ');
+                cells(out, o);
+            }
+            out.push('\n');
+        };
+    for (k, ((p, s), all)) in pts.iter().zip(scores).zip(combined).enumerate() {
+        let o_all = occluded.map(|o| &o.combined[k]);
+        if a.per_seq {
+            for (j, (seq, m)) in seqs.iter().zip(s).enumerate() {
+                let o = occluded.map(|o| &o.per_seq[k][j]);
+                row(&mut out, Some(seq.name()), p, m, o);
+            }
+            row(&mut out, Some("COMBINED"), p, all, o_all);
         } else {
-            row(&mut out, None, p, all);
+            row(&mut out, None, p, all, o_all);
         }
     }
     let m = &combined[best];
-    let _ = writeln!(
+    let _ = write!(
         out,
-        "best by {}: {} ({:.2} / {:.2} / {:.2} HOTA / IDF1 / MOTA)",
+        "best by {}: {} ({:.2} / {:.2} / {:.2} HOTA / IDF1 / MOTA",
         a.rank.metric(),
         pts[best].label(),
         value(m, "HOTA"),
         value(m, "IDF1"),
         value(m, "MOTA")
     );
+    if let Some(o) = occluded {
+        let m = &o.combined[best];
+        let _ = write!(
+            out,
+            "; occluded {:.2} / {:.2} / {:.2}",
+            value(m, "HOTA"),
+            value(m, "IDF1"),
+            value(m, "MOTA")
+        );
+    }
+    out.push_str(")\n");
     out
+}
+
+/// What `--occlude` tracked, for the table's second line.
+fn occlusion_line(a: &TuneArgs) -> String {
+    format!(
+        "oHOTA ... oIDSW: {} occluded cop{} of each sequence (every gt person hidden for runs of \
+         {}-{} frames, {} per 100 frames of their span; seed {}), tracked with the same models",
+        a.occlude,
+        if a.occlude == 1 { "y" } else { "ies" },
+        a.occlusion.occlude_frames.0,
+        a.occlusion.occlude_frames.1,
+        a.occlusion.occlude_rate,
+        a.occlusion.occlude_seed
+    )
 }
 
 /// The points as CSV: `seq`, one column per axis, HOTA, IDF1, MOTA (fractions) and IDSW; every
@@ -631,6 +780,7 @@ fn csv(
     seqs: &[SeqDir],
     scores: &[Vec<Metrics>],
     combined: &[Metrics],
+    occluded: Option<&Occluded>,
     intervals: Option<&Intervals>,
 ) -> String {
     use std::fmt::Write as _;
@@ -646,6 +796,9 @@ fn csv(
         let _ = write!(out, ",{}", cell(k));
     }
     out.push_str(",HOTA,IDF1,MOTA,IDSW");
+    if occluded.is_some() {
+        out.push_str(",occluded_HOTA,occluded_IDF1,occluded_MOTA,occluded_IDSW");
+    }
     if intervals.is_some() {
         out.push_str(&Intervals::csv_header());
     }
@@ -655,18 +808,21 @@ fn csv(
             .iter()
             .map(|q| (q.name(), None))
             .chain(std::iter::once(("COMBINED", Some(k))));
-        for ((name, at), m) in names.zip(s.iter().chain(std::iter::once(all))) {
+        for (j, ((name, at), m)) in names.zip(s.iter().chain(std::iter::once(all))).enumerate() {
             out.push_str(&cell(name));
             for (_, v) in &p.values {
                 let _ = write!(out, ",{}", cell(v));
             }
-            for k in ["HOTA", "IDF1", "MOTA", "IDSW"] {
-                match m.get(k) {
-                    Some(Value::Float(v)) => write!(out, ",{v}"),
-                    Some(Value::Int(i)) => write!(out, ",{i}"),
-                    None => write!(out, ","),
+            let o = occluded.map(|o| o.per_seq[k].get(j).unwrap_or(&o.combined[k]));
+            for m in std::iter::once(m).chain(o) {
+                for k in ["HOTA", "IDF1", "MOTA", "IDSW"] {
+                    match m.get(k) {
+                        Some(Value::Float(v)) => write!(out, ",{v}"),
+                        Some(Value::Int(i)) => write!(out, ",{i}"),
+                        None => write!(out, ","),
+                    }
+                    .expect("writing to a String");
                 }
-                .expect("writing to a String");
             }
             if let Some(i) = intervals {
                 out.push_str(&i.csv_cells(at));

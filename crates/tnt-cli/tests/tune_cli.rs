@@ -1,5 +1,6 @@
 //! `tnt tune` end to end: its scores are those of `tnt train`, `tnt track` and `tnt eval` run by
-//! hand, leave one sequence out; its best settings file tracks as it scored; bad grids are named.
+//! hand, leave one sequence out; its best settings file tracks as it scored; its occluded copies
+//! score as `tnt synth occlude`'s files track; bad grids are named.
 
 mod common;
 
@@ -31,14 +32,17 @@ fn row(stdout: &str, values: &[&str]) -> [String; 4] {
 
 /// The same four numbers from `tnt eval --format json` of `trk` on the first halves of SEQS.
 fn eval_row(root: &Path, trk: &Path) -> [String; 4] {
-    let v = json_output(
-        tnt()
-            .args(["eval", "--format", "json", "--frames", "first-half"])
-            .args(["--seqs", &SEQS.join(","), "--gt"])
-            .arg(root)
-            .arg("--tracker")
-            .arg(trk),
-    );
+    eval_all(root, Some(&SEQS.join(",")), trk)
+}
+
+/// The same four numbers for `trk` on the first halves of `seqs` (all under `root` if `None`).
+fn eval_all(root: &Path, seqs: Option<&str>, trk: &Path) -> [String; 4] {
+    let mut cmd = tnt();
+    cmd.args(["eval", "--format", "json", "--frames", "first-half"]);
+    if let Some(s) = seqs {
+        cmd.args(["--seqs", s]);
+    }
+    let v = json_output(cmd.arg("--gt").arg(root).arg("--tracker").arg(trk));
     let c = &v["combined"];
     let pct = |k: &str| format!("{:.2}", 100.0 * c[k].as_f64().unwrap());
     [
@@ -171,6 +175,93 @@ fn the_best_settings_file_tracks_as_its_point_scored() {
 }
 
 #[test]
+fn occluded_copies_score_as_the_written_copies_track() {
+    let root = shared().join("MOT17/train");
+    let dir = tempfile::tempdir().unwrap();
+    let seqs = SEQS.join(",");
+    let out = success_stdout(
+        tnt()
+            .arg("tune")
+            .arg(&root)
+            .args(["--seqs", &seqs, "--preset", "mot17", "--grid", "hold=0,15"])
+            .args(["--occlude", "2", "--occlude-frames", "10..30"]),
+    );
+    assert!(out.contains("2 occluded copies of each sequence"), "{out}");
+    // The row for hold = 15: the scores on the real detections, then on the copies.
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("15 "))
+        .unwrap_or_else(|| panic!("no row for hold = 15 in\n{out}"));
+    let cells: Vec<String> = line.split_whitespace().map(String::from).collect();
+    assert_eq!(cells.len(), 9, "{line}");
+    assert_ne!(
+        cells[1..5],
+        cells[5..9],
+        "the copies lose detections: {line}"
+    );
+    // The same copies as files, tracked and scored by hand.
+    let occ = dir.path().join("occ");
+    let synth = |to: &Path| {
+        tnt()
+            .args(["synth", "occlude"])
+            .arg(&root)
+            .args([
+                "--seqs",
+                &seqs,
+                "--copies",
+                "2",
+                "--occlude-frames",
+                "10..30",
+            ])
+            .arg("--out")
+            .arg(to)
+            .assert()
+            .success();
+    };
+    synth(&occ);
+    let names: Vec<String> = SEQS
+        .iter()
+        .flat_map(|s| (1..=2).map(move |k| format!("{s}-occ{k}")))
+        .collect();
+    for n in &names {
+        assert!(occ.join(n).join("det/det.txt").is_file(), "{n}");
+    }
+    let trk = dir.path().join("trk");
+    tnt()
+        .arg("track")
+        .arg(&occ)
+        .args([
+            "--frames",
+            "first-half",
+            "--preset",
+            "mot17",
+            "--set",
+            "hold=15",
+        ])
+        .arg("--out")
+        .arg(&trk)
+        .assert()
+        .success();
+    assert_eq!(cells[5..9], eval_all(&occ, None, &trk));
+    // The same seed writes the same files; another seed hides other runs.
+    let again = dir.path().join("again");
+    synth(&again);
+    let det = |d: &Path, n: &str| std::fs::read(d.join(n).join("det/det.txt")).unwrap();
+    for n in &names {
+        assert_eq!(det(&occ, n), det(&again, n), "{n}");
+    }
+    let other = dir.path().join("other");
+    tnt()
+        .args(["synth", "occlude"])
+        .arg(root.join(SEQS[0]))
+        .args(["--copies", "1", "--occlude-seed", "1", "--out"])
+        .arg(&other)
+        .assert()
+        .success();
+    assert_ne!(det(&occ, &names[0]), det(&other, &names[0]));
+}
+
+#[test]
 fn bad_grids_and_options_are_refused_with_what_is_wrong() {
     let root = shared().join("MOT17/train");
     let seqs = ["--seqs", "MOT17-09-FRCNN"];
@@ -191,6 +282,11 @@ fn bad_grids_and_options_are_refused_with_what_is_wrong() {
             "--refit fits the linear edge model",
         ),
         (vec!["--refit"], "at least two sequences"),
+        (
+            vec!["--occlude", "1", "--occlude-frames", "40..5"],
+            "expected A..B, two whole numbers with 1 <= A <= B, got `40..5`",
+        ),
+        (vec!["--occlude-rate", "-1"], "expected a number >= 0"),
     ] {
         let e = failure_stderr(tnt().arg("tune").arg(&root).args(seqs).args(&args));
         assert!(e.contains(says), "{args:?}: {e}");
