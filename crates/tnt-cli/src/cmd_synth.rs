@@ -46,6 +46,22 @@ impl OcclusionArgs {
             frames: self.occlude_frames,
         }
     }
+
+    /// `n` occluded copies of the detections in `seq`'s `det` file, hiding the people of `gt`;
+    /// returns the detections read and the copies.
+    pub fn copies_of(
+        &self,
+        seq: &SeqDir,
+        gt: &[tnt_mot::GtRecord],
+        det: &Path,
+        n: usize,
+    ) -> Result<(Vec<tnt_mot::Detection>, Vec<Vec<tnt_mot::Detection>>)> {
+        let path = seq.dir.join(det);
+        let dets = tnt_mot::records::load_detections(&path, Some(seq.info.seq_length))?;
+        let occ = self.occlusion();
+        let copies = tnt_mot::occlude::copies(&dets, gt, &occ, self.occlude_seed, seq.name(), n);
+        Ok((dets, copies))
+    }
 }
 
 /// Parses `--occlude-rate`: a finite number >= 0.
@@ -152,21 +168,11 @@ fn occlude(a: OccludeArgs) -> Result<()> {
     if seqs.is_empty() {
         bail!("no sequences found");
     }
-    let occ = a.occlusion.occlusion();
     for seq in &seqs {
         let gt = tnt_mot::GtSeq::load(seq).context("tnt synth occlude hides gt people")?;
-        let src = seq.dir.join(&a.det);
-        let dets = tnt_mot::records::load_detections(&src, Some(seq.info.seq_length))?;
         let gt_text = std::fs::read(seq.gt_path())
             .with_context(|| format!("reading {}", seq.gt_path().display()))?;
-        let copies = tnt_mot::occlude::copies(
-            &dets,
-            &gt.records,
-            &occ,
-            a.occlusion.occlude_seed,
-            seq.name(),
-            a.copies,
-        );
+        let (dets, copies) = a.occlusion.copies_of(seq, &gt.records, &a.det, a.copies)?;
         for (k, kept) in copies.iter().enumerate() {
             let name = format!("{}-occ{}", seq.name(), k + 1);
             let final_dir = a.out.join(&name);

@@ -528,23 +528,13 @@ fn occluded_copies(
     seqs: &[SeqDir],
     gts: &[GtSeq],
 ) -> Result<Vec<Vec<Vec<tnt_mot::Detection>>>> {
-    let occ = a.occlusion.occlusion();
     seqs.par_iter()
         .zip(gts)
         .map(|(seq, gt)| {
             if a.occlude == 0 {
                 return Ok(Vec::new());
             }
-            let path = seq.dir.join(&a.det);
-            let dets = tnt_mot::records::load_detections(&path, Some(seq.info.seq_length))?;
-            let copies = tnt_mot::occlude::copies(
-                &dets,
-                &gt.records,
-                &occ,
-                a.occlusion.occlude_seed,
-                seq.name(),
-                a.occlude,
-            );
+            let (dets, copies) = a.occlusion.copies_of(seq, &gt.records, &a.det, a.occlude)?;
             let (all, kept) = (dets.len(), copies.iter().map(Vec::len).sum::<usize>());
             tracing::info!(
                 seq = seq.name(),
