@@ -199,6 +199,38 @@ fn occluded_copies_score_as_the_written_copies_track() {
         cells[5..9],
         "the copies lose detections: {line}"
     );
+    // The CSV's COMBINED row holds the same occluded scores, as fractions.
+    let csv = success_stdout(
+        tnt()
+            .arg("tune")
+            .arg(&root)
+            .args(["--seqs", &seqs, "--preset", "mot17", "--grid", "hold=0,15"])
+            .args([
+                "--occlude",
+                "2",
+                "--occlude-frames",
+                "10..30",
+                "--format",
+                "csv",
+            ]),
+    );
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "seq,hold,HOTA,IDF1,MOTA,IDSW,occluded_HOTA,occluded_IDF1,occluded_MOTA,occluded_IDSW"
+    );
+    let combined: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("COMBINED,15,"))
+        .unwrap()
+        .split(',')
+        .collect();
+    let pct = |v: &str| format!("{:.2}", 100.0 * v.parse::<f64>().unwrap());
+    assert_eq!(
+        [pct(combined[6]), pct(combined[7]), pct(combined[8])],
+        [cells[5].clone(), cells[6].clone(), cells[7].clone()]
+    );
+    assert_eq!(combined[9], cells[8]);
     // The same copies as files, tracked and scored by hand.
     let occ = dir.path().join("occ");
     let synth = |to: &Path| {
