@@ -196,16 +196,29 @@ pub fn track_sequence(
 ) -> Result<tnt_track::TrackOutput> {
     let det_path = seq.dir.join(det);
     let dets = tnt_mot::records::load_detections(&det_path, Some(seq.info.seq_length))?;
-    track_detections(seq, &det_path, dets, frames, cfg, scorer, app, camera_cache)
+    track_detections(
+        seq,
+        &det_path,
+        dets,
+        None,
+        frames,
+        cfg,
+        scorer,
+        app,
+        camera_cache,
+    )
 }
 
 /// [`track_sequence`] on detections already read (from `det_path`, which names them in the
-/// embedding cache), as `tnt tune --occlude` tracks its occluded copies.
+/// embedding cache), as `tnt tune --occlude` tracks its occluded copies. Image-based camera
+/// motion is estimated off the boxes of `motion_boxes` (default: `dets`): a copy's frames
+/// show the people its detections hide, so it keeps its sequence's camera motion.
 #[allow(clippy::too_many_arguments)]
 pub fn track_detections(
     seq: &SeqDir,
     det_path: &Path,
     mut dets: Vec<tnt_mot::Detection>,
+    motion_boxes: Option<&[tnt_mot::Detection]>,
     frames: FrameSel,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
@@ -233,7 +246,8 @@ pub fn track_detections(
     };
     // Only the frame pairs between the tracked frames (window_steps reads no others).
     let pairs = (first as usize).saturating_sub(1)..(last as usize).saturating_sub(1);
-    let camera = crate::camera::sequence_motion(seq, &dets, cfg.motion, camera_cache, Some(pairs))?;
+    let boxes = motion_boxes.unwrap_or(&dets);
+    let camera = crate::camera::sequence_motion(seq, boxes, cfg.motion, camera_cache, Some(pairs))?;
     let mut input = tnt_track::Sequence {
         detections: &dets,
         first,

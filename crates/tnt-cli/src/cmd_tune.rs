@@ -388,15 +388,16 @@ pub fn run(a: TuneArgs) -> Result<()> {
                         &fold
                     }
                 };
-                let score = |dets: Option<&[tnt_mot::Detection]>, blocks: Option<u32>| {
+                let score = |copy, blocks| {
                     score_sequence(
-                        &seqs[k], &gts[k], &a.det, a.frames, blocks, &p.track, scorer, dets,
+                        &seqs[k], &gts[k], &a.det, a.frames, blocks, &p.track, scorer, copy,
                     )
                 };
                 let r = score(None, block_frames)?;
-                let occluded = copies[k]
+                let (real, copies) = &copies[k];
+                let occluded = copies
                     .par_iter()
-                    .map(|d| Ok(score(Some(d), None)?.metrics))
+                    .map(|d| Ok(score(Some((d.as_slice(), real.as_slice())), None)?.metrics))
                     .collect::<Result<Vec<Metrics>>>()?;
                 bar.inc(1);
                 Ok((r, occluded))
@@ -476,7 +477,8 @@ enum Models<'a> {
 
 /// Tracks `seq`'s `frames` with `cfg` and `scorer` (location only) and scores the result against
 /// `gt` as `tnt eval` scores the file `tnt track` writes (sorted, 3 decimals), and with
-/// `block_frames` its blocks too. `dets` replaces the detection file's boxes (an occluded copy).
+/// `block_frames` its blocks too. `copy` is an occluded copy to track in place of the detection
+/// file, and the file's detections, off which camera motion is estimated as for the file.
 #[allow(clippy::too_many_arguments)]
 fn score_sequence(
     seq: &SeqDir,
@@ -486,14 +488,15 @@ fn score_sequence(
     block_frames: Option<u32>,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
-    dets: Option<&[tnt_mot::Detection]>,
+    copy: Option<(&[tnt_mot::Detection], &[tnt_mot::Detection])>,
 ) -> Result<tnt_mot::SeqResult> {
     let cache = crate::camera::cache_dir(false);
-    let out = match dets {
-        Some(d) => crate::cmd_track::track_detections(
+    let out = match copy {
+        Some((d, real)) => crate::cmd_track::track_detections(
             seq,
             &seq.dir.join(det),
             d.to_vec(),
+            Some(real),
             frames,
             cfg,
             scorer,
@@ -522,17 +525,17 @@ fn score_sequence(
     )?)
 }
 
-/// `--occlude`: each sequence's occluded copies of its detections (none without --occlude).
-fn occluded_copies(
-    a: &TuneArgs,
-    seqs: &[SeqDir],
-    gts: &[GtSeq],
-) -> Result<Vec<Vec<Vec<tnt_mot::Detection>>>> {
+/// `--occlude`: each sequence's detections and its occluded copies of them (none without
+/// --occlude).
+type Copies = (Vec<tnt_mot::Detection>, Vec<Vec<tnt_mot::Detection>>);
+
+/// `--occlude`: each sequence's [`Copies`].
+fn occluded_copies(a: &TuneArgs, seqs: &[SeqDir], gts: &[GtSeq]) -> Result<Vec<Copies>> {
     seqs.par_iter()
         .zip(gts)
         .map(|(seq, gt)| {
             if a.occlude == 0 {
-                return Ok(Vec::new());
+                return Ok((Vec::new(), Vec::new()));
             }
             let (dets, copies) = a.occlusion.copies_of(seq, &gt.records, &a.det, a.occlude)?;
             let (all, kept) = (dets.len(), copies.iter().map(Vec::len).sum::<usize>());
@@ -542,7 +545,7 @@ fn occluded_copies(
                 a.occlude,
                 100.0 * kept as f64 / (all * a.occlude).max(1) as f64
             );
-            Ok(copies)
+            Ok((dets, copies))
         })
         .collect()
 }
