@@ -27,7 +27,7 @@ pub enum SynthCmd {
 #[derive(Args, Debug, Clone)]
 pub struct OcclusionArgs {
     /// Mean number of hidden runs per 100 frames of a person's span (first to last detected
-    /// frame).
+    /// frame), 0 to 100.
     #[arg(long, default_value_t = 1.0, value_parser = parse_rate, allow_negative_numbers = true)]
     pub occlude_rate: f64,
     /// Shortest and longest hidden run, in frames (A..B).
@@ -64,11 +64,13 @@ impl OcclusionArgs {
     }
 }
 
-/// Parses `--occlude-rate`: a finite number >= 0.
+/// Parses `--occlude-rate`: runs per 100 frames, from 0 to 100 (one run per frame).
 fn parse_rate(s: &str) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("expected a number >= 0, got `{s}`")),
+        Ok(v) if (0.0..=100.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected a number from 0 to 100 (runs per 100 frames), got `{s}`"
+        )),
     }
 }
 

@@ -318,7 +318,14 @@ fn bad_grids_and_options_are_refused_with_what_is_wrong() {
             vec!["--occlude", "1", "--occlude-frames", "40..5"],
             "expected A..B, two whole numbers with 1 <= A <= B, got `40..5`",
         ),
-        (vec!["--occlude-rate", "-1"], "expected a number >= 0"),
+        (
+            vec!["--occlude-rate", "-1"],
+            "expected a number from 0 to 100",
+        ),
+        (
+            vec!["--occlude-rate", "1e9"],
+            "expected a number from 0 to 100",
+        ),
     ] {
         let e = failure_stderr(tnt().arg("tune").arg(&root).args(seqs).args(&args));
         assert!(e.contains(says), "{args:?}: {e}");

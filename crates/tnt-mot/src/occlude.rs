@@ -96,10 +96,12 @@ pub fn keep_mask(
             let start = rng.range(f0 as f64, f1 as f64 + 1.0).floor() as u32;
             let len = lo + rng.below((hi - lo + 1) as usize) as u32;
             let end = start.saturating_add(len);
-            for m in &mine[a..b] {
-                if (start..end).contains(&m.1) {
-                    keep[m.2] = false;
-                }
+            // The identity's detections are sorted by frame: the run's lie in one stretch.
+            let person = &mine[a..b];
+            let from = person.partition_point(|m| m.1 < start);
+            let to = person.partition_point(|m| m.1 < end);
+            for m in &person[from..to] {
+                keep[m.2] = false;
             }
         }
         a = b;
