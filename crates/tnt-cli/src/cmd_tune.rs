@@ -321,7 +321,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
         bail!("--refit leaves one sequence out: it needs at least two sequences");
     }
     let gts = tnt_mot::eval::load_all_gt(&seqs).context("tnt tune scores against gt/gt.txt")?;
-    let copies = occluded_copies(&a, &seqs, &gts)?;
+    let read_dets = read_detections(&a, &seqs, &gts)?;
     let jitter_power = match a.jitter_power {
         Some(p) => p,
         None => crate::nn::linear_model(None, a.preset)?.jitter_power,
@@ -388,16 +388,16 @@ pub fn run(a: TuneArgs) -> Result<()> {
                         &fold
                     }
                 };
-                let score = |copy, blocks| {
-                    score_sequence(
-                        &seqs[k], &gts[k], &a.det, a.frames, blocks, &p.track, scorer, copy,
-                    )
+                let (real, copies) = &read_dets[k];
+                let score = |dets: &[tnt_mot::Detection], blocks| {
+                    let (seq, gt) = (&seqs[k], &gts[k]);
+                    let det = (a.det.as_path(), dets, real.as_slice());
+                    score_sequence(seq, gt, det, a.frames, blocks, &p.track, scorer)
                 };
-                let r = score(None, block_frames)?;
-                let (real, copies) = &copies[k];
+                let r = score(real, block_frames)?;
                 let occluded = copies
                     .par_iter()
-                    .map(|d| Ok(score(Some((d.as_slice(), real.as_slice())), None)?.metrics))
+                    .map(|d| Ok(score(d, None)?.metrics))
                     .collect::<Result<Vec<Metrics>>>()?;
                 bar.inc(1);
                 Ok((r, occluded))
@@ -477,36 +477,30 @@ enum Models<'a> {
 
 /// Tracks `seq`'s `frames` with `cfg` and `scorer` (location only) and scores the result against
 /// `gt` as `tnt eval` scores the file `tnt track` writes (sorted, 3 decimals), and with
-/// `block_frames` its blocks too. `copy` is an occluded copy to track in place of the detection
-/// file, and the file's detections, off which camera motion is estimated as for the file.
-#[allow(clippy::too_many_arguments)]
+/// `block_frames` its blocks too. `det` is the detection file (relative to the sequence), the
+/// detections to track (the file's, or an occluded copy of them) and the file's own detections,
+/// off which camera motion is estimated as for the file.
 fn score_sequence(
     seq: &SeqDir,
     gt: &GtSeq,
-    det: &Path,
+    (det, dets, real): (&Path, &[tnt_mot::Detection], &[tnt_mot::Detection]),
     frames: FrameSel,
     block_frames: Option<u32>,
     cfg: &TrackerConfig,
     scorer: &dyn EdgeScorer,
-    copy: Option<(&[tnt_mot::Detection], &[tnt_mot::Detection])>,
 ) -> Result<tnt_mot::SeqResult> {
     let cache = crate::camera::cache_dir(false);
-    let out = match copy {
-        Some((d, real)) => crate::cmd_track::track_detections(
-            seq,
-            &seq.dir.join(det),
-            d.to_vec(),
-            Some(real),
-            frames,
-            cfg,
-            scorer,
-            None,
-            cache.as_deref(),
-        )?,
-        None => {
-            crate::cmd_track::track_sequence(seq, det, frames, cfg, scorer, None, cache.as_deref())?
-        }
-    };
+    let out = crate::cmd_track::track_detections(
+        seq,
+        &seq.dir.join(det),
+        dets.to_vec(),
+        Some(real),
+        frames,
+        cfg,
+        scorer,
+        None,
+        cache.as_deref(),
+    )?;
     let len = seq.info.seq_length;
     let (first, last) = frames.resolve(len)?;
     let name = Path::new(seq.name());
@@ -525,20 +519,19 @@ fn score_sequence(
     )?)
 }
 
-/// `--occlude`: each sequence's detections and its occluded copies of them (none without
-/// --occlude).
+/// A sequence's detections and its `--occlude` copies of them (none without --occlude).
 type Copies = (Vec<tnt_mot::Detection>, Vec<Vec<tnt_mot::Detection>>);
 
-/// `--occlude`: each sequence's [`Copies`].
-fn occluded_copies(a: &TuneArgs, seqs: &[SeqDir], gts: &[GtSeq]) -> Result<Vec<Copies>> {
+/// Every sequence's [`Copies`], read once for all the points.
+fn read_detections(a: &TuneArgs, seqs: &[SeqDir], gts: &[GtSeq]) -> Result<Vec<Copies>> {
     seqs.par_iter()
         .zip(gts)
         .map(|(seq, gt)| {
-            if a.occlude == 0 {
-                return Ok((Vec::new(), Vec::new()));
-            }
             let (dets, copies) = a.occlusion.copies_of(seq, &gt.records, &a.det, a.occlude)?;
             let (all, kept) = (dets.len(), copies.iter().map(Vec::len).sum::<usize>());
+            if a.occlude == 0 {
+                return Ok((dets, copies));
+            }
             tracing::info!(
                 seq = seq.name(),
                 "{} occluded copies keep {:.1}% of {all} detections",

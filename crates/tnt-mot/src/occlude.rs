@@ -119,6 +119,9 @@ pub fn copies(
     name: &str,
     n: usize,
 ) -> Vec<Vec<Detection>> {
+    if n == 0 {
+        return Vec::new();
+    }
     let owner = owners(dets, gt);
     (1..=n)
         .map(|k| {
