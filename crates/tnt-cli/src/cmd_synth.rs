@@ -171,10 +171,14 @@ fn occlude(a: OccludeArgs) -> Result<()> {
         bail!("no sequences found");
     }
     for seq in &seqs {
-        let gt = tnt_mot::GtSeq::load(seq).context("tnt synth occlude hides gt people")?;
-        let gt_text = std::fs::read(seq.gt_path())
-            .with_context(|| format!("reading {}", seq.gt_path().display()))?;
-        let (dets, copies) = a.occlusion.copies_of(seq, &gt.records, &a.det, a.copies)?;
+        // The gt file is read once: parsed here, and copied into every copy as it was.
+        let gt_path = seq.gt_path();
+        let gt_text = tnt_mot::records::read_file(&gt_path)
+            .context("tnt synth occlude hides the people of gt/gt.txt")?;
+        let layout = tnt_mot::records::detect_gt_layout(&gt_text);
+        let len = Some(seq.info.seq_length);
+        let gt = tnt_mot::records::parse_gt(&gt_text, &gt_path, layout, len)?;
+        let (dets, copies) = a.occlusion.copies_of(seq, &gt, &a.det, a.copies)?;
         for (k, kept) in copies.iter().enumerate() {
             let name = format!("{}-occ{}", seq.name(), k + 1);
             let final_dir = a.out.join(&name);
@@ -190,13 +194,14 @@ fn occlude(a: OccludeArgs) -> Result<()> {
                     d.frame, b.x, b.y, b.w, b.h, d.score
                 ));
             }
+            // A `.gz` --det is written gzipped, so the copy reads as its sequence does.
             let write = |rel: &Path, bytes: &[u8]| -> Result<()> {
                 let p = tmp.join(rel);
                 if let Some(dir) = p.parent() {
                     std::fs::create_dir_all(dir)
                         .with_context(|| format!("creating {}", dir.display()))?;
                 }
-                Ok(tnt_mot::records::write_atomic(&p, bytes)?)
+                Ok(tnt_mot::records::write_atomic_named(&p, bytes)?)
             };
             write(
                 Path::new("seqinfo.ini"),

@@ -406,6 +406,20 @@ pub fn create_dir(dir: &Path) -> Result<()> {
     })
 }
 
+/// [`write_atomic`], gzipped when the name ends in `.gz`, so that [`read_file`] reads back
+/// `bytes`.
+pub fn write_atomic_named(path: &Path, bytes: &[u8]) -> Result<()> {
+    if path.extension().is_none_or(|e| e != "gz") {
+        return write_atomic(path, bytes);
+    }
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    let packed = gz
+        .write_all(bytes)
+        .and_then(|_| gz.finish())
+        .map_err(|e| MotError::io(path, e))?;
+    write_atomic(path, &packed)
+}
+
 /// Writes `bytes` to `path` so that readers see either the old file or the whole new one, never a part.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     // A rename would replace what `path` names: a device or pipe (`/dev/null`, `/dev/stdout`, a
@@ -452,6 +466,19 @@ mod tests {
 
     fn p() -> PathBuf {
         PathBuf::from("t.txt")
+    }
+
+    #[test]
+    fn a_gz_name_is_written_gzipped_and_reads_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = b"1,-1,10,20,30,40,0.9\n";
+        let gz = dir.path().join("det.txt.gz");
+        write_atomic_named(&gz, text).unwrap();
+        assert_ne!(std::fs::read(&gz).unwrap(), text, "stored gzipped");
+        assert_eq!(read_file(&gz).unwrap(), text);
+        let plain = dir.path().join("det.txt");
+        write_atomic_named(&plain, text).unwrap();
+        assert_eq!(std::fs::read(&plain).unwrap(), text);
     }
 
     #[test]
