@@ -210,7 +210,8 @@ pub fn track_sequence(
 }
 
 /// [`track_sequence`] on detections already read (from `det_path`, which names them in the
-/// embedding cache), as `tnt tune --occlude` tracks its occluded copies. Image-based camera
+/// embedding cache), as `tnt tune` tracks them: read once for all its points, and as occluded
+/// copies. Image-based camera
 /// motion is estimated off the boxes of `motion_boxes` (default: `dets`): a copy's frames
 /// show the people its detections hide, so it keeps its sequence's camera motion.
 #[allow(clippy::too_many_arguments)]
