@@ -274,8 +274,9 @@ pub fn run(a: EvalArgs) -> Result<()> {
     };
     if let Some(p) = &a.plot {
         let caption = format!(
-            "{} sequences of {}, frames: {}",
+            "{} sequence{} of {}, frames: {}",
             seqs.len(),
+            if seqs.len() == 1 { "" } else { "s" },
             a.gt.display(),
             a.frames
         );
@@ -406,8 +407,9 @@ fn write_timelines(
         );
     }
     let caption = format!(
-        "{} sequences, frames: {frames}; IDF1 and IDSW per tracker, and the boxes whose identity each tracker after the first keeps (+) and loses (-) against the first",
-        rows.len()
+        "{} sequence{}, frames: {frames}; IDF1 and IDSW per tracker, and the boxes whose identity each tracker after the first keeps (+) and loses (-) against the first",
+        rows.len(),
+        if rows.len() == 1 { "" } else { "s" }
     );
     let p = dir.join("index.html");
     let html = crate::timeline_plot::index_html(&caption, &columns, &rows);
