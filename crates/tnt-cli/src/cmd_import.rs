@@ -214,7 +214,7 @@ pub fn is_video(path: &Path) -> bool {
 /// Fills the temporary folder `tmp`: frames, seqinfo.ini and det/det.txt; returns a summary line.
 fn assemble(a: &ImportArgs, name: &str, tmp: &Path) -> Result<String> {
     let img1 = tmp.join("img1");
-    std::fs::create_dir_all(&img1).with_context(|| format!("creating {}", img1.display()))?;
+    tnt_mot::records::create_dir(&img1)?;
     let ext = if a.png { "png" } else { "jpg" };
     let log = decode_frames(&a.video, &img1, ext)?;
     let len = count_frames(&img1, ext)?;

@@ -201,7 +201,7 @@ fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
             out.display()
         );
     }
-    std::fs::create_dir_all(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    tnt_mot::records::create_dir(&tmp)?;
     Ok(Sink {
         tmp,
         out: out.to_path_buf(),

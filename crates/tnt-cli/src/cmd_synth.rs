@@ -198,8 +198,7 @@ fn occlude(a: OccludeArgs) -> Result<()> {
             let write = |rel: &Path, bytes: &[u8]| -> Result<()> {
                 let p = tmp.join(rel);
                 if let Some(dir) = p.parent() {
-                    std::fs::create_dir_all(dir)
-                        .with_context(|| format!("creating {}", dir.display()))?;
+                    tnt_mot::records::create_dir(dir)?;
                 }
                 Ok(tnt_mot::records::write_atomic_named(&p, bytes)?)
             };
@@ -334,8 +333,7 @@ fn moving_camera(a: MovingCameraArgs) -> Result<()> {
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp)?;
     }
-    std::fs::create_dir_all(tmp.join("img1"))
-        .with_context(|| format!("creating {}", tmp.display()))?;
+    tnt_mot::records::create_dir(&tmp.join("img1"))?;
     let bar = crate::report::progress(
         len as u64,
         "{bar:30} {pos}/{len} frames warped {per_sec} {eta}",

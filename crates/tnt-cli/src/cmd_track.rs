@@ -412,6 +412,12 @@ pub fn run(a: TrackArgs) -> Result<()> {
         None => None,
     };
     let app = appearance.as_ref().zip(app_model.as_ref());
+    // The output folders are made once the inputs, settings and models have been checked and
+    // before any tracking, so that one that cannot be made stops the run at once, not after it.
+    for dir in std::iter::once(out).chain(a.graph.as_deref()) {
+        tnt_mot::records::create_dir(dir)
+            .with_context(|| format!("making the output folder {}", dir.display()))?;
+    }
     let bar = crate::report::progress(
         seqs.len() as u64,
         "{bar:30} {pos}/{len} sequences tracked {msg}",

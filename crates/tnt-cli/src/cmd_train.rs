@@ -875,26 +875,6 @@ fn check_args(a: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
-/// Makes sure `path` can be written (its folder created if missing) before any training time is
-/// spent: a model or curve that cannot be saved should stop the run at once, not after it.
-fn check_writable(path: &std::path::Path) -> Result<()> {
-    let dir = tnt_mot::records::folder_of(path);
-    tnt_mot::records::create_dir(dir)
-        .with_context(|| format!("{}: cannot create its folder", path.display()))?;
-    if path.is_dir() {
-        bail!("{}: is a folder, expected a file name", path.display());
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let probe = dir.join(format!(".{name}.probe{}", std::process::id()));
-    std::fs::File::create(&probe)
-        .with_context(|| format!("{}: cannot write in {}", path.display(), dir.display()))?;
-    let _ = std::fs::remove_file(&probe);
-    Ok(())
-}
-
 /// Runs `tnt train`.
 pub fn run(a: TrainArgs) -> Result<()> {
     check_args(&a)?;
@@ -902,7 +882,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         .into_iter()
         .flatten()
     {
-        check_writable(p)?;
+        crate::outputs::check_writable(p)?;
     }
     let cfg = crate::settings::load(a.config.as_deref(), &a.set)?;
     let d = a.appearance_rows;

@@ -310,6 +310,9 @@ pub fn run(a: TuneArgs) -> Result<()> {
         .into_iter()
         .map(|v| Point::new(&a, v))
         .collect::<Result<_>>()?;
+    for p in [a.out.as_ref(), a.plot.as_ref()].into_iter().flatten() {
+        crate::outputs::check_writable(p)?;
+    }
     let mut seqs: Vec<SeqDir> = Vec::new();
     for root in &a.data {
         seqs.extend(tnt_mot::discover(root, a.seqs.as_deref())?);

@@ -19,6 +19,7 @@ mod curve;
 mod device;
 mod intervals;
 mod nn;
+mod outputs;
 mod plot;
 mod report;
 mod settings;

@@ -757,6 +757,24 @@ fn zero_counts_are_refused_and_a_missing_file_is_named_once() {
         1,
         "the cause is printed twice: {line}"
     );
+    // A missing input is named as missing, not as "not a folder".
+    let err = failure_stderr(&mut track(
+        &dir.path().join("clip.mp4"),
+        &dir.path().join("o"),
+    ));
+    assert!(
+        err.contains("clip.mp4: not found (no such file or folder)"),
+        "{err}"
+    );
+    // An output folder that cannot be made stops the run before any sequence is tracked.
+    let seq = write_seq(&dir.path().join("ok"), 3, "1,-1,10,10,20,40,0.9\n");
+    std::fs::write(dir.path().join("file"), "").unwrap();
+    let err = failure_stderr(&mut track(&seq, &dir.path().join("file/out")));
+    assert!(
+        err.contains("making the output folder") && err.contains("file: a file, not a folder"),
+        "{err}"
+    );
+    assert!(!err.contains("tracklets"), "tracked before failing: {err}");
 }
 
 #[test]

@@ -330,6 +330,25 @@ fn bad_grids_and_options_are_refused_with_what_is_wrong() {
         let e = failure_stderr(tnt().arg("tune").arg(&root).args(seqs).args(&args));
         assert!(e.contains(says), "{args:?}: {e}");
     }
+    // Outputs that cannot be written stop the run before any point is tracked.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("file"), "").unwrap();
+    for (flag, path, says) in [
+        ("--out", "file/best.toml", "file: a file, not a folder"),
+        ("--plot", "", "is a folder, expected a file name"),
+    ] {
+        let o = tnt()
+            .arg("tune")
+            .arg(&root)
+            .args(seqs)
+            .args(["--grid", "hold=0,15", flag])
+            .arg(dir.path().join(path))
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(says), "{flag}: {e}");
+        assert!(o.stdout.is_empty(), "{flag}: tracked before failing");
+    }
 }
 
 #[test]

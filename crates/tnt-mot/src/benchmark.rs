@@ -133,9 +133,14 @@ pub fn discover(root: &Path, only: Option<&[String]>) -> Result<Vec<SeqDir>> {
         vec![root.to_path_buf()]
     } else {
         if !root.is_dir() {
+            let msg = if root.exists() {
+                "not a folder"
+            } else {
+                "not found (no such file or folder)"
+            };
             return Err(MotError::Layout {
                 path: root.to_path_buf(),
-                msg: "not a folder".into(),
+                msg: msg.into(),
             });
         }
         let mut v = child_seqs(root)?;
