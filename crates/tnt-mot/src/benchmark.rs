@@ -111,9 +111,46 @@ fn no_sequence_msg(root: &Path) -> String {
         )
     } else if root.join("gt/gt.txt").is_file() {
         format!("{base}; this folder has gt/gt.txt but no seqinfo.ini: {seqinfo}")
+    } else if let Some(hint) = folders_of_sequences(root) {
+        format!("{base}; {hint}")
     } else {
         base.into()
     }
+}
+
+/// The subfolders of `root` that hold sequences (TrackEval's `mot_challenge/` holds `MOT17-train`
+/// and the like), or whose `train/` does, as a hint naming them with their counts; `None` if there
+/// are none.
+fn folders_of_sequences(root: &Path) -> Option<String> {
+    let mut found: Vec<(String, usize)> = std::fs::read_dir(root)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .filter_map(|p| {
+            let name = p.file_name()?.to_string_lossy().into_owned();
+            // A benchmark root (`MOT17/` with `train/`) is a folder down too.
+            [
+                (p.clone(), name.clone()),
+                (p.join("train"), format!("{name}/train")),
+            ]
+            .into_iter()
+            .filter(|(d, _)| d.is_dir())
+            .map(|(d, name)| (name, child_seqs(&d).map_or(0, |v| v.len())))
+            .find(|&(_, n)| n > 0)
+        })
+        .collect();
+    if found.is_empty() {
+        return None;
+    }
+    found.sort();
+    let list: Vec<String> = found
+        .iter()
+        .map(|(name, n)| format!("{name} ({n})"))
+        .collect();
+    Some(format!(
+        "sequences lie in {} under it: give one of those folders",
+        list.join(", ")
+    ))
 }
 
 fn child_seqs(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -331,5 +368,50 @@ mod tests {
         std::fs::write(&empty, "\n").unwrap();
         let e = SeqDir::for_detections(&empty).unwrap_err().to_string();
         assert!(e.contains("empty.txt: holds no detection"), "{e}");
+    }
+
+    #[test]
+    fn a_root_without_sequences_names_the_folders_that_hold_them() {
+        let dir = tempfile::tempdir().unwrap();
+        // TrackEval's layout: mot_challenge/MOT17-train/<SEQ>/.
+        let root = dir.path().join("mot_challenge");
+        for (split, seqs) in [("MOT17-train", &["A", "B"][..]), ("MOT17-test", &["C"][..])] {
+            for name in seqs {
+                let seq = root.join(split).join(name);
+                std::fs::create_dir_all(&seq).unwrap();
+                std::fs::write(
+                    seq.join("seqinfo.ini"),
+                    format!("[Sequence]\nname={name}\nseqLength=5\n"),
+                )
+                .unwrap();
+            }
+        }
+        std::fs::create_dir_all(root.join("empty")).unwrap();
+        // A folder of benchmark roots: MOT15/train/<SEQ>/.
+        let seq = dir.path().join("data/MOT15/train/P");
+        std::fs::create_dir_all(&seq).unwrap();
+        std::fs::write(seq.join("seqinfo.ini"), "[Sequence]\nname=P\nseqLength=5\n").unwrap();
+        let e = discover(&dir.path().join("data"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("in MOT15/train (1) under it: give one of those folders"),
+            "{e}"
+        );
+        let e = discover(&root, None).unwrap_err().to_string();
+        assert!(
+            e.ends_with("sequences lie in MOT17-test (1), MOT17-train (2) under it: give one of those folders"),
+            "{e}"
+        );
+        assert_eq!(discover(&root.join("MOT17-train"), None).unwrap().len(), 2);
+        let e = discover(&root.join("empty"), None).unwrap_err().to_string();
+        assert!(e.ends_with("a folder with a seqinfo.ini)"), "{e}");
+        let e = discover(&dir.path().join("missing"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("missing: not found (no such file or folder)"),
+            "{e}"
+        );
     }
 }
