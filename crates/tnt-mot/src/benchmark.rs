@@ -375,43 +375,34 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         // TrackEval's layout: mot_challenge/MOT17-train/<SEQ>/.
         let root = dir.path().join("mot_challenge");
-        for (split, seqs) in [("MOT17-train", &["A", "B"][..]), ("MOT17-test", &["C"][..])] {
-            for name in seqs {
-                let seq = root.join(split).join(name);
-                std::fs::create_dir_all(&seq).unwrap();
-                std::fs::write(
-                    seq.join("seqinfo.ini"),
-                    format!("[Sequence]\nname={name}\nseqLength=5\n"),
-                )
-                .unwrap();
-            }
+        let seq_at = |seq: &Path| {
+            std::fs::create_dir_all(seq).unwrap();
+            std::fs::write(seq.join("seqinfo.ini"), "[Sequence]\nseqLength=5\n").unwrap();
+        };
+        for seq in ["MOT17-train/A", "MOT17-train/B", "MOT17-test/C"] {
+            seq_at(&root.join(seq));
         }
         std::fs::create_dir_all(root.join("empty")).unwrap();
         // A folder of benchmark roots: MOT15/train/<SEQ>/.
-        let seq = dir.path().join("data/MOT15/train/P");
-        std::fs::create_dir_all(&seq).unwrap();
-        std::fs::write(seq.join("seqinfo.ini"), "[Sequence]\nname=P\nseqLength=5\n").unwrap();
-        let e = discover(&dir.path().join("data"), None)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.ends_with("in MOT15/train (1) under it: give one of those folders"),
-            "{e}"
-        );
-        let e = discover(&root, None).unwrap_err().to_string();
-        assert!(
-            e.ends_with("sequences lie in MOT17-test (1), MOT17-train (2) under it: give one of those folders"),
-            "{e}"
-        );
+        seq_at(&dir.path().join("data/MOT15/train/P"));
         assert_eq!(discover(&root.join("MOT17-train"), None).unwrap().len(), 2);
-        let e = discover(&root.join("empty"), None).unwrap_err().to_string();
-        assert!(e.ends_with("a folder with a seqinfo.ini)"), "{e}");
-        let e = discover(&dir.path().join("missing"), None)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.ends_with("missing: not found (no such file or folder)"),
-            "{e}"
-        );
+        for (path, says) in [
+            (
+                dir.path().join("data"),
+                "in MOT15/train (1) under it: give one of those folders",
+            ),
+            (
+                root.clone(),
+                "sequences lie in MOT17-test (1), MOT17-train (2) under it: give one of those folders",
+            ),
+            (root.join("empty"), "a folder with a seqinfo.ini)"),
+            (
+                dir.path().join("missing"),
+                "missing: not found (no such file or folder)",
+            ),
+        ] {
+            let e = discover(&path, None).unwrap_err().to_string();
+            assert!(e.ends_with(says), "{e}");
+        }
     }
 }
