@@ -188,11 +188,13 @@ fn occlude(a: OccludeArgs) -> Result<()> {
             }
             let mut det_text = String::with_capacity(kept.len() * 48);
             for d in kept {
+                use std::fmt::Write as _;
                 let b = d.bbox;
-                det_text.push_str(&format!(
-                    "{},-1,{},{},{},{},{},-1,-1,-1\n",
+                let _ = writeln!(
+                    det_text,
+                    "{},-1,{},{},{},{},{},-1,-1,-1",
                     d.frame, b.x, b.y, b.w, b.h, d.score
-                ));
+                );
             }
             // A `.gz` --det is written gzipped, so the copy reads as its sequence does.
             let write = |rel: &Path, bytes: &[u8]| -> Result<()> {
@@ -202,10 +204,7 @@ fn occlude(a: OccludeArgs) -> Result<()> {
                 }
                 Ok(tnt_mot::records::write_atomic_named(&p, bytes)?)
             };
-            write(
-                Path::new("seqinfo.ini"),
-                seqinfo_named(&seq.info, &name).as_bytes(),
-            )?;
+            write(Path::new("seqinfo.ini"), seq.info.to_ini(&name).as_bytes())?;
             write(Path::new("gt/gt.txt"), &gt_text)?;
             write(&a.det, det_text.as_bytes())?;
             if final_dir.exists() {
@@ -226,21 +225,6 @@ fn occlude(a: OccludeArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// A `seqinfo.ini` for a copy of the sequence `info` describes, named `name`.
-fn seqinfo_named(info: &tnt_mot::SeqInfo, name: &str) -> String {
-    let mut ini = format!(
-        "[Sequence]\nname={name}\nimDir={}\nseqLength={}\nimExt={}\n",
-        info.im_dir, info.seq_length, info.im_ext
-    );
-    if let Some(r) = info.frame_rate {
-        ini.push_str(&format!("frameRate={r}\n"));
-    }
-    if let (Some(w), Some(h)) = (info.im_width, info.im_height) {
-        ini.push_str(&format!("imWidth={w}\nimHeight={h}\n"));
-    }
-    ini
 }
 
 /// Carries every box row of a MOT text file through the per-frame transforms.

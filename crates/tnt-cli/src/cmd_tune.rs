@@ -531,16 +531,15 @@ fn read_detections(a: &TuneArgs, seqs: &[SeqDir], gts: &[GtSeq]) -> Result<Vec<C
         .zip(gts)
         .map(|(seq, gt)| {
             let (dets, copies) = a.occlusion.copies_of(seq, &gt.records, &a.det, a.occlude)?;
-            let (all, kept) = (dets.len(), copies.iter().map(Vec::len).sum::<usize>());
-            if a.occlude == 0 {
-                return Ok((dets, copies));
+            if a.occlude > 0 {
+                let (all, kept) = (dets.len(), copies.iter().map(Vec::len).sum::<usize>());
+                tracing::info!(
+                    seq = seq.name(),
+                    "{} occluded copies keep {:.1}% of {all} detections",
+                    a.occlude,
+                    100.0 * kept as f64 / (all * a.occlude).max(1) as f64
+                );
             }
-            tracing::info!(
-                seq = seq.name(),
-                "{} occluded copies keep {:.1}% of {all} detections",
-                a.occlude,
-                100.0 * kept as f64 / (all * a.occlude).max(1) as f64
-            );
             Ok((dets, copies))
         })
         .collect()
@@ -802,7 +801,11 @@ fn csv(
             for (_, v) in &p.values {
                 let _ = write!(out, ",{}", cell(v));
             }
-            let o = occluded.map(|o| o.per_seq[k].get(j).unwrap_or(&o.combined[k]));
+            // The sequences' rows, then the COMBINED row (`at`).
+            let o = occluded.map(|o| match at {
+                Some(_) => &o.combined[k],
+                None => &o.per_seq[k][j],
+            });
             for m in std::iter::once(m).chain(o) {
                 for k in ["HOTA", "IDF1", "MOTA", "IDSW"] {
                     match m.get(k) {

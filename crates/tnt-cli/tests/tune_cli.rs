@@ -30,6 +30,23 @@ fn row(stdout: &str, values: &[&str]) -> [String; 4] {
     ]
 }
 
+/// HOTA, IDF1, MOTA (percent, two decimals, as the table prints them) and IDSW from the CSV
+/// row starting with `prefix`, its four columns from `from` on.
+fn csv_cells(csv: &str, prefix: &str, from: usize) -> [String; 4] {
+    let line = csv
+        .lines()
+        .find(|l| l.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no row {prefix} in\n{csv}"));
+    let c: Vec<&str> = line.split(',').collect();
+    let pct = |v: &str| format!("{:.2}", 100.0 * v.parse::<f64>().unwrap());
+    [
+        pct(c[from]),
+        pct(c[from + 1]),
+        pct(c[from + 2]),
+        c[from + 3].to_string(),
+    ]
+}
+
 /// The same four numbers from `tnt eval --format json` of `trk` on the first halves of SEQS.
 fn eval_row(root: &Path, trk: &Path) -> [String; 4] {
     eval_all(root, Some(&SEQS.join(",")), trk)
@@ -103,19 +120,7 @@ fn leave_one_sequence_out_scores_what_train_track_and_eval_score_by_hand() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], "seq,hold,HOTA,IDF1,MOTA,IDSW");
     assert_eq!(lines.len(), 1 + 2 * (SEQS.len() + 1), "{csv}");
-    let combined: Vec<&str> = lines
-        .iter()
-        .find(|l| l.starts_with("COMBINED,15,"))
-        .unwrap()
-        .split(',')
-        .collect();
-    let pct = |v: &str| format!("{:.2}", 100.0 * v.parse::<f64>().unwrap());
-    let r = row(&out, &["15"]);
-    assert_eq!(
-        [pct(combined[2]), pct(combined[3]), pct(combined[4])],
-        [r[0].clone(), r[1].clone(), r[2].clone()]
-    );
-    assert_eq!(combined[5], r[3]);
+    assert_eq!(csv_cells(&csv, "COMBINED,15,", 2), row(&out, &["15"]));
     // The hold changes the score, so the two rows are two points.
     assert_ne!(row(&out, &["0"]), row(&out, &["15"]));
 }
@@ -219,18 +224,7 @@ fn occluded_copies_score_as_the_written_copies_track() {
         header,
         "seq,hold,HOTA,IDF1,MOTA,IDSW,occluded_HOTA,occluded_IDF1,occluded_MOTA,occluded_IDSW"
     );
-    let combined: Vec<&str> = csv
-        .lines()
-        .find(|l| l.starts_with("COMBINED,15,"))
-        .unwrap()
-        .split(',')
-        .collect();
-    let pct = |v: &str| format!("{:.2}", 100.0 * v.parse::<f64>().unwrap());
-    assert_eq!(
-        [pct(combined[6]), pct(combined[7]), pct(combined[8])],
-        [cells[5].clone(), cells[6].clone(), cells[7].clone()]
-    );
-    assert_eq!(combined[9], cells[8]);
+    assert_eq!(csv_cells(&csv, "COMBINED,15,", 6), cells[5..9]);
     // The same copies as files, tracked and scored by hand.
     let occ = dir.path().join("occ");
     let synth = |to: &Path| {

@@ -144,6 +144,22 @@ impl SeqInfo {
     pub fn fps(&self) -> f64 {
         self.frame_rate.unwrap_or(30.0)
     }
+
+    /// The `seqinfo.ini` text of this description under the name `name` (the keys it has; a copy
+    /// of a sequence renamed, as `tnt synth occlude` writes it).
+    pub fn to_ini(&self, name: &str) -> String {
+        let mut ini = format!(
+            "[Sequence]\nname={name}\nimDir={}\nseqLength={}\nimExt={}\n",
+            self.im_dir, self.seq_length, self.im_ext
+        );
+        if let Some(r) = self.frame_rate {
+            ini.push_str(&format!("frameRate={r}\n"));
+        }
+        if let (Some(w), Some(h)) = (self.im_width, self.im_height) {
+            ini.push_str(&format!("imWidth={w}\nimHeight={h}\n"));
+        }
+        ini
+    }
 }
 
 #[cfg(test)]
@@ -157,6 +173,29 @@ mod tests {
         assert_eq!(i.name, "MOT17-02-FRCNN");
         assert_eq!(i.seq_length, 600);
         assert_eq!(i.image_size().unwrap(), (1920, 1080));
+    }
+
+    #[test]
+    fn to_ini_reads_back_as_the_same_description_renamed() {
+        let s = b"[Sequence]\nname=MOT17-02-FRCNN\nimDir=img1\nframeRate=30\nseqLength=600\nimWidth=1920\nimHeight=1080\nimExt=.jpg\n";
+        let p = Path::new("x/seqinfo.ini");
+        let i = SeqInfo::parse(s, p, "x").unwrap();
+        let back = SeqInfo::parse(i.to_ini("copy").as_bytes(), p, "x").unwrap();
+        assert_eq!(
+            back,
+            SeqInfo {
+                name: "copy".into(),
+                ..i
+            }
+        );
+        // Without a frame rate or image size, none is written.
+        let bare = SeqInfo::parse(b"seqLength=7\n", p, "x").unwrap();
+        let ini = bare.to_ini("x");
+        assert!(
+            !ini.contains("frameRate") && !ini.contains("imWidth"),
+            "{ini}"
+        );
+        assert_eq!(SeqInfo::parse(ini.as_bytes(), p, "x").unwrap(), bare);
     }
 
     #[test]
