@@ -43,7 +43,8 @@ impl SeqInfo {
             path: path.to_path_buf(),
             msg,
         };
-        let text = std::str::from_utf8(bytes).map_err(|_| err("not valid UTF-8 text".into()))?;
+        let text = std::str::from_utf8(crate::text::strip_bom(bytes))
+            .map_err(|_| err("not valid UTF-8 text".into()))?;
         let mut info = SeqInfo {
             name: fallback_name.to_string(),
             seq_length: 0,
@@ -55,13 +56,17 @@ impl SeqInfo {
             path: path.to_path_buf(),
         };
         let mut have_len = false;
+        // The line of each key read so far (lower case), so that a repeated key is an error, as
+        // Python's configparser makes it, not a silent choice between two values.
+        let mut seen: Vec<(String, usize)> = Vec::new();
         for (i, line) in text.lines().enumerate() {
             let line = line.trim();
-            if line.is_empty()
-                || line.starts_with(';')
-                || line.starts_with('#')
-                || line.starts_with('[')
-            {
+            if line.starts_with('[') {
+                // configparser's rule is per section.
+                seen.clear();
+                continue;
+            }
+            if line.is_empty() || line.starts_with(';') || line.starts_with('#') {
                 continue;
             }
             let Some((key, value)) = line.split_once('=') else {
@@ -71,6 +76,14 @@ impl SeqInfo {
                 )));
             };
             let (key, value) = (key.trim(), value.trim());
+            let lower = key.to_ascii_lowercase();
+            if let Some((_, first)) = seen.iter().find(|(k, _)| *k == lower) {
+                return Err(err(format!(
+                    "line {}: `{key}` is given twice (first on line {first})",
+                    i + 1
+                )));
+            }
+            seen.push((lower, i + 1));
             let num = |what: &str| -> Result<f64> {
                 value
                     .parse::<f64>()
@@ -88,7 +101,7 @@ impl SeqInfo {
                 }
                 Ok(v as u32)
             };
-            match key.to_ascii_lowercase().as_str() {
+            match seen.last().map_or("", |(k, _)| k.as_str()) {
                 "name" => info.name = value.to_string(),
                 "seqlength" => {
                     info.seq_length = positive_int("seqLength")?;
@@ -216,5 +229,24 @@ mod tests {
         );
         let i = SeqInfo::parse(b"seqLength=5\n", Path::new("p"), "a").unwrap();
         assert!(i.image_size().unwrap_err().to_string().contains("imWidth"));
+        let e = SeqInfo::parse(
+            b"[Sequence]\nseqLength=5\nname=a\nSEQLENGTH=6\n",
+            Path::new("p"),
+            "a",
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("line 4: `SEQLENGTH` is given twice (first on line 2)"),
+            "{e}"
+        );
+        // A byte-order mark before the first line is not part of the text.
+        let i = SeqInfo::parse(
+            b"\xEF\xBB\xBF[Sequence]\nseqLength=5\n",
+            Path::new("p"),
+            "a",
+        )
+        .unwrap();
+        assert_eq!(i.seq_length, 5);
     }
 }

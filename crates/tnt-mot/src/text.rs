@@ -17,6 +17,7 @@ where
     F: FnMut(usize, &[f64]) -> Result<(), LineError>,
 {
     let mut fields: Vec<f64> = Vec::with_capacity(16);
+    let bytes = strip_bom(bytes);
     for (idx, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = idx + 1;
         let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
@@ -67,8 +68,22 @@ fn column_name(names: ColumnNames, i: usize) -> &'static str {
     names.get(i).copied().unwrap_or("extra")
 }
 
+/// `bytes` without a leading UTF-8 byte-order mark (Windows editors write one; it is not text).
+pub(crate) fn strip_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes)
+}
+
+/// The first 40 characters of a field for an error message, invisible ones (control characters,
+/// byte-order marks, zero-width spaces) written as `\u{..}` escapes so that the message shows them.
 fn clip(tok: &str) -> String {
-    let mut s: String = tok.chars().take(40).collect();
+    let mut s = String::new();
+    for c in tok.chars().take(40) {
+        if c.is_control() || matches!(c, '\u{feff}' | '\u{200b}'..='\u{200f}' | '\u{a0}') {
+            s.extend(c.escape_unicode());
+        } else {
+            s.push(c);
+        }
+    }
     if tok.chars().count() > 40 {
         s.push('…');
     }
@@ -172,6 +187,22 @@ mod tests {
             rows("1,2,3.5\n\n 4 5 6 \r\n7, 8, 9,\n").unwrap(),
             vec![vec![1., 2., 3.5], vec![4., 5., 6.], vec![7., 8., 9.]]
         );
+    }
+
+    #[test]
+    fn a_leading_byte_order_mark_is_skipped_and_invisible_characters_are_shown() {
+        assert_eq!(
+            rows("\u{feff}1,2\n3,4").unwrap(),
+            vec![vec![1., 2.], vec![3., 4.]]
+        );
+        let (line, e) = rows("1,2\n\u{feff}3,4").unwrap_err();
+        assert_eq!(line, 2);
+        assert_eq!(
+            e.to_string(),
+            "column 1 (frame): `\\u{feff}3` is not a number"
+        );
+        let (_, e) = rows("1,\u{0}2").unwrap_err();
+        assert_eq!(e.to_string(), "column 2 (id): `\\u{0}2` is not a number");
     }
 
     #[test]
