@@ -991,6 +991,13 @@ pub fn run(a: TrainArgs) -> Result<()> {
         let batch = to_pair_batch(sampler.batch(a.batch), true);
         let lr = trainer.lr();
         let (loss, acc) = trainer.try_step(&batch)?;
+        if !loss.is_finite() {
+            bar.abandon();
+            bail!(
+                "training diverged at step {step}: the loss is {loss} (learning rate {lr:.0e}; try a \
+                 lower --lr). The weights are no longer numbers, so nothing more is written"
+            );
+        }
         ema_loss = 0.98 * ema_loss + 0.02 * loss as f64;
         ema_acc = 0.98 * ema_acc + 0.02 * acc as f64;
         (sum_loss, sum_acc, since) = (sum_loss + loss as f64, sum_acc + acc as f64, since + 1);

@@ -675,6 +675,20 @@ fn training_curve_rows_held_out_validation_and_unwritable_outputs() {
         "{err}"
     );
     assert!(!err.contains("training TrackletNet"), "{err}");
+    // A learning rate that blows the weights up stops the run at once and writes no model.
+    let diverged = dir.path().join("diverged.safetensors");
+    let err = failure_stderr(
+        tnt()
+            .arg("train")
+            .arg(&other)
+            .args(["--steps", "20", "--lr", "1e8", "--val-pairs", "20", "--out"])
+            .arg(&diverged),
+    );
+    assert!(
+        err.contains("training diverged at step") && err.contains("lower --lr"),
+        "{err}"
+    );
+    assert!(!diverged.exists());
 }
 
 #[test]

@@ -47,6 +47,16 @@ pub enum NnError {
         /// Dtype stored in the file.
         found: String,
     },
+    /// A tensor holds NaN or infinite values (a training run that diverged, or a damaged file).
+    #[error("tensor `{tensor}` holds a non-finite value ({value} at index {index}): the model cannot score pairs")]
+    NonFinite {
+        /// Tensor name.
+        tensor: String,
+        /// Flat index of the first non-finite value.
+        index: usize,
+        /// That value.
+        value: f32,
+    },
     /// A pair batch does not match the network (row count, window) or is internally inconsistent.
     #[error("bad pair batch: {0}")]
     Batch(String),

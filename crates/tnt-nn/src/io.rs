@@ -170,6 +170,7 @@ impl TensorSource for MapSource<'_> {
         if s.as_slice() != shape || v.len() != shape.iter().product::<usize>() {
             return Err(shape_mismatch(name, shape, s));
         }
+        finite(name, v)?;
         self.used.insert(name.to_string());
         Ok(v.clone())
     }
@@ -234,11 +235,25 @@ impl TensorSource for FileSource<'_, '_> {
             return Err(shape_mismatch(name, shape, view.shape()));
         }
         self.used.insert(name.to_string());
-        Ok(view
+        let v: Vec<f32> = view
             .data()
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect())
+            .collect();
+        finite(name, &v)?;
+        Ok(v)
+    }
+}
+
+/// Fails on the first NaN or infinite value of tensor `name`.
+fn finite(name: &str, v: &[f32]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(NnError::NonFinite {
+            tensor: name.to_string(),
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
     }
 }
 

@@ -392,8 +392,35 @@ fn mismatched_files_give_typed_errors() {
         safetensors::tensor::TensorView::new(safetensors::Dtype::F32, vec![1], &extra_data)
             .unwrap(),
     ));
-    std::fs::write(&path, safetensors::serialize(more, Some(meta)).unwrap()).unwrap();
+    std::fs::write(
+        &path,
+        safetensors::serialize(more, Some(meta.clone())).unwrap(),
+    )
+    .unwrap();
     assert!(matches!(load(&path), Err(NnError::UnexpectedTensor(n)) if n == "stray"));
+    // A NaN weight (a diverged training run): refused, naming the tensor and where.
+    let bias = st.tensor("fc1.bias").unwrap();
+    let mut poisoned = bias.data().to_vec();
+    poisoned[4..8].copy_from_slice(&f32::NAN.to_le_bytes());
+    let mut nan = views.clone();
+    let at = nan.iter().position(|(n, _)| n == "fc1.bias").unwrap();
+    nan[at].1 = safetensors::tensor::TensorView::new(
+        safetensors::Dtype::F32,
+        bias.shape().to_vec(),
+        &poisoned,
+    )
+    .unwrap();
+    std::fs::write(&path, safetensors::serialize(nan, Some(meta)).unwrap()).unwrap();
+    match load(&path) {
+        Err(e @ NnError::NonFinite { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("`fc1.bias`") && msg.contains("NaN at index 1"),
+                "{msg}"
+            );
+        }
+        other => panic!("expected a non-finite-weight error, got {other:?}"),
+    }
     // Not a file at all.
     assert!(matches!(
         load(dir.path().join("absent")),
