@@ -199,6 +199,10 @@ pub fn run(a: EvalArgs) -> Result<()> {
         tnt_mot::eval::load_all_detections(&mut gts, det, &opts)
             .with_context(|| format!("--det {}", det.display()))?;
     }
+    // Files that cannot be written stop the run before the scoring, naming them.
+    for p in [&a.plot, &a.out].into_iter().flatten() {
+        crate::outputs::check_writable(p)?;
+    }
     let jobs = (gts.len() * a.tracker.len()) as u64;
     let bar = if jobs >= 8 {
         report::progress(jobs, "{bar:30} {pos}/{len} sequences scored")

@@ -143,6 +143,11 @@ fn table_csv_and_atomic_out_file() {
         text.contains(&format!("HOTA {:.2}", 100.0 * hota)),
         "{hota}"
     );
+    // A --plot or --out that names a folder is refused before scoring, and nothing is written.
+    for flag in ["--plot", "--out"] {
+        let err = common::failure_stderr(eval(&seq, &t).arg(flag).arg(dir.path()));
+        assert!(err.contains("is a folder, expected a file name"), "{err}");
+    }
 }
 
 #[test]

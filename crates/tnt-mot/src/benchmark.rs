@@ -196,8 +196,8 @@ pub fn discover(root: &Path, only: Option<&[String]>) -> Result<Vec<SeqDir>> {
         .iter()
         .map(|d| SeqDir::open(d))
         .collect::<Result<Vec<_>>>()?;
-    match only {
-        None => Ok(seqs),
+    let mut chosen = match only {
+        None => seqs,
         Some(names) => names
             .iter()
             .map(|n| {
@@ -215,8 +215,27 @@ pub fn discover(root: &Path, only: Option<&[String]>) -> Result<Vec<SeqDir>> {
                         ),
                     })
             })
-            .collect(),
+            .collect::<Result<Vec<_>>>()?,
+    };
+    // A sequence named twice in `only` is tracked once.
+    let mut seen = std::collections::HashSet::new();
+    chosen.retain(|s| seen.insert(s.dir.clone()));
+    // Results are written as `<name>.txt`: two folders of one name would overwrite each other.
+    for (i, a) in chosen.iter().enumerate() {
+        if let Some(b) = chosen[..i].iter().find(|b| b.name() == a.name()) {
+            return Err(MotError::Layout {
+                path: root.to_path_buf(),
+                msg: format!(
+                    "two sequences are named `{}` (the name in their seqinfo.ini): {} and {}; \
+                     their results would be one file",
+                    a.name(),
+                    b.dir.display(),
+                    a.dir.display()
+                ),
+            });
+        }
     }
+    Ok(chosen)
 }
 
 /// Reads a TrackEval seqmap: a `name` header line, then one sequence name per line.
@@ -404,5 +423,28 @@ mod tests {
             let e = discover(&path, None).unwrap_err().to_string();
             assert!(e.ends_with(says), "{e}");
         }
+    }
+
+    #[test]
+    fn a_sequence_named_twice_is_one_and_two_of_one_name_are_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        for (folder, ini) in [("A", "seqLength=5\n"), ("B", "seqLength=5\n")] {
+            std::fs::create_dir_all(dir.path().join(folder)).unwrap();
+            std::fs::write(dir.path().join(folder).join("seqinfo.ini"), ini).unwrap();
+        }
+        let twice = ["A".to_string(), "B".to_string(), "A".to_string()];
+        let names: Vec<String> = discover(dir.path(), Some(&twice))
+            .unwrap()
+            .iter()
+            .map(|s| s.name().to_string())
+            .collect();
+        assert_eq!(names, ["A", "B"]);
+        // A copied folder whose seqinfo.ini still holds the old name.
+        std::fs::write(dir.path().join("B/seqinfo.ini"), "name=A\nseqLength=5\n").unwrap();
+        let e = discover(dir.path(), None).unwrap_err().to_string();
+        assert!(
+            e.contains("two sequences are named `A`") && e.contains("results would be one file"),
+            "{e}"
+        );
     }
 }
