@@ -201,6 +201,13 @@ pub fn make_sequence(a: &ImportArgs) -> Result<String> {
     }
 }
 
+/// Whether ffmpeg's log shows that it took its input for text (the `tty` demuxer, which renders
+/// any text file, a detection file say, as frames of coloured characters).
+fn read_as_text(log: &str) -> bool {
+    log.lines()
+        .any(|l| l.trim_start().starts_with("Input #0, tty,"))
+}
+
 /// Whether `path` names a video file by its extension (what `tnt track` decodes with ffmpeg).
 pub fn is_video(path: &Path) -> bool {
     path.extension().and_then(|e| e.to_str()).is_some_and(|e| {
@@ -217,6 +224,13 @@ fn assemble(a: &ImportArgs, name: &str, tmp: &Path) -> Result<String> {
     tnt_mot::records::create_dir(&img1)?;
     let ext = if a.png { "png" } else { "jpg" };
     let log = decode_frames(&a.video, &img1, ext)?;
+    if read_as_text(&log) {
+        bail!(
+            "{}: ffmpeg reads this file as text drawn on a screen (its `tty` input), not as a \
+             video; give the video file (detections go to --det)",
+            a.video.display()
+        );
+    }
     let len = count_frames(&img1, ext)?;
     if len == 0 {
         bail!("{}: ffmpeg decoded no video frames", a.video.display());
@@ -264,6 +278,10 @@ mod tests {
         let tbr_only = "  Stream #0:0: Video: mjpeg, yuvj420p, 64x48, 7 tbr, 7 tbn\n";
         assert_eq!(stream_fps(tbr_only), Some(7.0));
         assert_eq!(stream_fps("  Stream #0:0: Audio: aac, 44100 Hz\n"), None);
+        assert!(!read_as_text(log));
+        assert!(read_as_text(
+            "Input #0, tty, from 'det.txt':\n  Stream #0:0: Video: ansi, pal8, 640x400, 25 fps\n"
+        ));
         assert_eq!(parse_fps("25"), Ok(25.0));
         for bad in ["0", "-3", "nan", "x"] {
             assert!(parse_fps(bad).is_err(), "{bad}");

@@ -199,6 +199,25 @@ fn a_video_becomes_a_sequence_that_tracks() {
     );
     assert!(err.contains("ffmpeg could not decode"), "{err}");
     assert!(err.contains("junk.mp4"), "{err}");
+    // A text file, which ffmpeg would draw as frames of characters, is refused by name.
+    let text = dir.path().join("dets.txt");
+    // (ffmpeg probes a few hundred bytes before it takes a file for text.)
+    let lines: String = (1..100)
+        .map(|f| format!("{f},-1,10,10,20,40,0.9\n"))
+        .collect();
+    std::fs::write(&text, lines).unwrap();
+    let err = failure_stderr(
+        tnt()
+            .arg("import")
+            .arg(&text)
+            .arg("--out")
+            .arg(dir.path().join("t")),
+    );
+    assert!(
+        err.contains("dets.txt: ffmpeg reads this file as text"),
+        "{err}"
+    );
+    assert!(!dir.path().join("t").exists());
 }
 
 #[test]
