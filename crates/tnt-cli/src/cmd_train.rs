@@ -198,6 +198,13 @@ fn load_roots(
     for root in roots {
         seqs.extend(tnt_mot::discover(root, None)?);
     }
+    // Frame selections that do not fit a sequence stop the run before anything is read.
+    for s in &seqs {
+        for (flag, sel) in [("--frames", a.frames), ("--val-frames", a.val_frames)] {
+            sel.resolve(s.info.seq_length)
+                .with_context(|| format!("{}: {flag} {sel}", s.dir.display()))?;
+        }
+    }
     load_seqs(seqs, &a.det, cfg, a.app.no_cache)
 }
 

@@ -320,6 +320,10 @@ fn bad_grids_and_options_are_refused_with_what_is_wrong() {
             vec!["--occlude-rate", "1e9"],
             "expected a number from 0 to 100",
         ),
+        (
+            vec!["--frames", "500..600"],
+            "MOT17-09-FRCNN: --frames 500..=600: frames 500..=600 do not fit a sequence of 525",
+        ),
     ] {
         let e = failure_stderr(tnt().arg("tune").arg(&root).args(seqs).args(&args));
         assert!(e.contains(says), "{args:?}: {e}");

@@ -311,6 +311,11 @@ impl FrameSel {
             FrameSel::SecondHalf => (h + 1, len),
             FrameSel::Range(a, b) => (a, b),
         };
+        if r.1 < r.0 && matches!(self, FrameSel::FirstHalf) {
+            return Err(MotError::Invalid(format!(
+                "a sequence of {len} frame has no first half (its second half is frame {len})"
+            )));
+        }
         if r.0 < 1 || r.1 < r.0 || r.1 > len {
             return Err(MotError::Invalid(format!(
                 "frames {}..={} do not fit a sequence of {len} frames",
@@ -342,7 +347,9 @@ mod tests {
         assert_eq!(FrameSel::SecondHalf.resolve(600).unwrap(), (301, 600));
         assert_eq!(FrameSel::SecondHalf.resolve(795).unwrap(), (398, 795));
         assert_eq!(FrameSel::FirstHalf.resolve(795).unwrap(), (1, 397));
-        assert!(FrameSel::FirstHalf.resolve(1).is_err());
+        let e = FrameSel::FirstHalf.resolve(1).unwrap_err().to_string();
+        assert!(e.contains("a sequence of 1 frame has no first half"), "{e}");
+        assert_eq!(FrameSel::SecondHalf.resolve(1).unwrap(), (1, 1));
         assert_eq!(FrameSel::parse("10..20").unwrap(), FrameSel::Range(10, 20));
         assert!(FrameSel::Range(5, 900).resolve(600).is_err());
         assert!(FrameSel::parse("x").is_err());
