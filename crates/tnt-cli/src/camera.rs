@@ -42,6 +42,31 @@ fn key(frames: &[PathBuf], boxes: &[Vec<BBox>], opts: &MotionOptions) -> Result<
     Ok(h.finish())
 }
 
+/// Fails when the frame `first` is not the size `seqinfo.ini` gives (where it gives one): the
+/// detections are in those pixels. (The estimates check that every frame has one size.)
+fn check_frame_size(seq: &SeqDir, first: &Path) -> Result<()> {
+    let Ok(want) = seq.info.image_size() else {
+        return Ok(());
+    };
+    let size = image::ImageReader::open(first)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(anyhow::Error::from)
+        .and_then(|r| Ok(r.into_dimensions()?))
+        .with_context(|| format!("{}: cannot read frame", first.display()))?;
+    if size != want {
+        anyhow::bail!(
+            "{}: the frame is {}x{}, but {} gives imWidth={} imHeight={} (the detections' pixels)",
+            first.display(),
+            size.0,
+            size.1,
+            seq.info.path.display(),
+            want.0,
+            want.1
+        );
+    }
+    Ok(())
+}
+
 /// The detection boxes of each frame `1..=len` (index 0 = frame 1), to keep features off people.
 pub fn boxes_per_frame(dets: &[Detection], len: u32) -> Vec<Vec<BBox>> {
     let mut out = vec![Vec::new(); len as usize];
@@ -70,6 +95,7 @@ pub fn sequence_motion(
     }
     let len = seq.info.seq_length;
     let frames: Vec<PathBuf> = (1..=len).map(|f| seq.image_path(f)).collect();
+    check_frame_size(seq, &frames[0])?;
     let n = frames.len().saturating_sub(1);
     let want = pairs.unwrap_or(0..n);
     let want = want.start.min(n)..want.end.min(n);

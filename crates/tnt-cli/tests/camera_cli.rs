@@ -241,4 +241,25 @@ fn synth_rejects_a_sequence_without_images_and_bad_rows_name_their_line() {
         !dir.path().join("o/BROKEN-cam4").exists(),
         "no half-written sequence"
     );
+    // Frames of another size than seqinfo.ini's: the detections' pixels are not the frames'.
+    std::fs::create_dir_all(seq.join("det")).unwrap();
+    std::fs::write(seq.join("det/det.txt"), "1,-1,10,10,20,40,0.9\n").unwrap();
+    let ini = std::fs::read_to_string(seq.join("seqinfo.ini")).unwrap();
+    std::fs::write(
+        seq.join("seqinfo.ini"),
+        ini.replace("imWidth=640", "imWidth=320"),
+    )
+    .unwrap();
+    let err = common::failure_stderr(
+        tnt()
+            .arg("track")
+            .arg(&seq)
+            .arg("--out")
+            .arg(dir.path().join("t")),
+    );
+    assert!(
+        err.contains("000001.jpg: the frame is 640x480, but")
+            && err.contains("gives imWidth=320 imHeight=480"),
+        "{err}"
+    );
 }

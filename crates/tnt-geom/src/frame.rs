@@ -67,10 +67,16 @@ impl Gray {
 
     /// Reads and converts a frame file (JPEG or PNG).
     pub fn load(path: &Path, max_width: usize) -> Result<Gray, GeomError> {
-        let img = image::open(path).map_err(|e| GeomError::Image {
+        let err = |msg: String| GeomError::Image {
             path: path.to_path_buf(),
-            msg: e.to_string(),
-        })?;
+            msg,
+        };
+        // Decoded by its bytes, not its name: a PNG saved as `.jpg` reads as what it is.
+        let img = image::ImageReader::open(path)
+            .and_then(|r| r.with_guessed_format())
+            .map_err(|e| err(e.to_string()))?
+            .decode()
+            .map_err(|e| err(e.to_string()))?;
         // An RGB frame (every JPEG here) is taken as it is, without a copy.
         let rgb = img.into_rgb8();
         let (w, h) = (rgb.width() as usize, rgb.height() as usize);

@@ -92,9 +92,20 @@ pub fn estimate_sequence(
             .into_par_iter()
             .map(|i| frame_features(&frames[i], boxes.get(i).unwrap_or(&empty), &opts.features))
             .collect::<Result<_, _>>()?;
-        for c in &chunk {
+        for (i, c) in (start..).zip(&chunk) {
             times.decode += c.t_decode;
             times.features += c.t_feat;
+            let first = prev.as_ref().unwrap_or(&chunk[0]);
+            if (c.width, c.height) != (first.width, first.height) {
+                return Err(GeomError::Image {
+                    path: frames[i].clone(),
+                    msg: format!(
+                        "it is {}x{}, the sequence's other frames {}x{}: every frame must have \
+                         one size",
+                        c.width, c.height, first.width, first.height
+                    ),
+                });
+            }
         }
         let mut all: Vec<&FrameFeatures> = Vec::with_capacity(chunk.len() + 1);
         if let Some(p) = &prev {

@@ -229,7 +229,21 @@ impl Embedder {
             let parts: Vec<Vec<f32>> = frames[g.clone()]
                 .par_iter()
                 .map(|(f, idx)| -> Result<Vec<f32>> {
-                    let (w, h, rgb) = decode(&seq.image_path(*f))?;
+                    let path = seq.image_path(*f);
+                    let (w, h, rgb) = decode(&path)?;
+                    // Boxes are in seqinfo.ini's pixels: a frame of another size would crop
+                    // the wrong places.
+                    if let Ok((sw, sh)) = seq.info.image_size() {
+                        if (w, h) != (sw, sh) {
+                            return Err(ReidError::Image {
+                                path,
+                                reason: format!(
+                                    "it is {w}x{h}, but seqinfo.ini gives imWidth={sw} \
+                                     imHeight={sh}"
+                                ),
+                            });
+                        }
+                    }
                     let mut c = vec![0.0f32; idx.len() * CROP_LEN];
                     for (slot, &i) in c.chunks_exact_mut(CROP_LEN).zip(idx) {
                         let b = dets[i].bbox;
