@@ -445,7 +445,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    // Unique per process and per call, so that two threads writing one path never share a
+    // temporary (the last rename wins, whole).
+    static SERIAL: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let serial = SERIAL.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.{}-{serial}.tmp", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -489,6 +493,16 @@ mod tests {
         write_atomic(&file, b"old").unwrap();
         write_atomic(&file, b"new").unwrap();
         assert_eq!(std::fs::read(&file).unwrap(), b"new");
+        // Threads writing one path at once each leave a whole file and no temporary behind.
+        let bodies: Vec<Vec<u8>> = (0..8u8).map(|k| vec![b'a' + k; 100_000]).collect();
+        std::thread::scope(|s| {
+            for b in &bodies {
+                let file = &file;
+                s.spawn(move || write_atomic(file, b).unwrap());
+            }
+        });
+        assert!(bodies.contains(&std::fs::read(&file).unwrap()));
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
         // A symbolic link stays a link; its target gets the bytes.
         #[cfg(unix)]
         {
