@@ -24,7 +24,7 @@ Examples:
 Each identity gets its own colour (the same in every frame), its number above the box and a trail
 of its box's bottom centre over the last --trail frames. --gt adds the ground-truth boxes as thin
 white outlines. A sequence without frame images is drawn on a dark canvas of its seqinfo.ini size.
-An --out ending in .mp4 (or .mkv, .mov) is encoded by the `ffmpeg` binary (H.264, the sequence's
+An --out ending in .mp4 (or .mkv, .mov, .avi, .m4v) is encoded by the `ffmpeg` binary (H.264, the sequence's
 frame rate); any other --out is a new folder of JPEG frames named like img1/.")]
 pub struct RenderArgs {
     /// The sequence folder (seqinfo.ini, and img1/ when it has frames).
@@ -38,7 +38,7 @@ pub struct RenderArgs {
     /// Frames to draw: all, first-half, second-half, or A..B (inclusive, in the sequence's numbering).
     #[arg(long, default_value = "all", value_parser = FrameSel::parse)]
     pub frames: FrameSel,
-    /// A new folder for JPEG frames, or a video file (.mp4, .mkv, .mov).
+    /// A new folder for JPEG frames, or a video file (.mp4, .mkv, .mov, .avi, .m4v).
     #[arg(long)]
     pub out: PathBuf,
     /// Frames of trail behind each identity (0 = none).
@@ -158,10 +158,13 @@ struct Sink {
     ffmpeg: Option<std::process::Child>,
 }
 
+/// The containers `tnt render` writes H.264 into.
+const VIDEO_EXTS: [&str; 5] = ["mp4", "mkv", "mov", "avi", "m4v"];
+
 fn is_video(p: &Path) -> bool {
     p.extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| ["mp4", "mkv", "mov"].contains(&e.to_ascii_lowercase().as_str()))
+        .is_some_and(|e| VIDEO_EXTS.contains(&e.to_ascii_lowercase().as_str()))
 }
 
 fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
@@ -173,6 +176,13 @@ fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
         .to_string_lossy()
         .into_owned();
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    if !is_video(out) && crate::cmd_import::is_video(out) {
+        bail!(
+            "{}: tnt render writes H.264 video as .{}; or give --out a folder for JPEG frames",
+            out.display(),
+            VIDEO_EXTS.join(", .")
+        );
+    }
     if is_video(out) {
         let tmp = tmp.with_extension(out.extension().unwrap_or_default());
         let child = Command::new("ffmpeg")
@@ -197,7 +207,7 @@ fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
     }
     if out.exists() {
         bail!(
-            "{} already exists; --out must name a new folder (or a .mp4 file)",
+            "{} already exists; --out must name a new folder (or a video file such as .mp4)",
             out.display()
         );
     }

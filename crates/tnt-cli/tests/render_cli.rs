@@ -111,6 +111,15 @@ fn boxes_are_drawn_on_the_frames_and_the_rest_is_left_alone() {
         assert!(String::from_utf8_lossy(&run.stderr).contains("install ffmpeg"));
         assert!(!video.exists());
     }
+    // A video container it does not write is refused, not taken for a folder's name.
+    let webm = dir.path().join("v.webm");
+    let err = render(&seq, &trk, &webm, &[]).failure();
+    let msg = String::from_utf8_lossy(&err.get_output().stderr).to_string();
+    assert!(
+        msg.contains("v.webm: tnt render writes H.264 video as .mp4"),
+        "{msg}"
+    );
+    assert!(!webm.exists());
 }
 
 #[test]
