@@ -883,6 +883,95 @@ mod tests {
         assert!(crate::camera::camera_moves(window_steps(&later, 1, 10)));
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// Whatever the detections (people walking in lines, clutter, boxes off the image or a
+        /// pixel wide, scores from 0 to 1) and whichever joining, the run ends with trajectories
+        /// whose boxes are finite, inside the tracked frames and one per identity a frame, and
+        /// the same detections give the same output.
+        #[test]
+        fn any_detections_track_to_well_formed_trajectories(
+            len in 1u32..90,
+            walkers in proptest::collection::vec(
+                (0.0f64..1300.0, 0.0f64..700.0, -8.0f64..8.0, -3.0f64..3.0, 20.0f64..300.0,
+                 0u32..60, 1u32..60, 0u32..6),
+                0..6,
+            ),
+            clutter in proptest::collection::vec(
+                (1u32..90, -200.0f64..1500.0, -200.0f64..900.0, 0.5f64..500.0, 0.5f64..700.0,
+                 0.0f64..1.0),
+                0..120,
+            ),
+            kind in 0usize..5,
+            image in proptest::bool::ANY,
+        ) {
+            let mut dets: Vec<Detection> = Vec::new();
+            for &(x, y, vx, vy, h, start, span, skip) in &walkers {
+                for k in 0..span {
+                    let frame = start + k + 1;
+                    // Every `skip`-th frame missed (none when 0): gaps for the linking.
+                    if frame > len || (skip > 1 && k % skip == 0) {
+                        continue;
+                    }
+                    let t = k as f64;
+                    dets.push(Detection {
+                        frame,
+                        bbox: BBox::new(x + vx * t, y + vy * t, 0.4 * h, h),
+                        score: 0.9,
+                    });
+                }
+            }
+            dets.extend(clutter.iter().filter(|c| c.0 <= len).map(|&(frame, x, y, w, h, score)| {
+                Detection { frame, bbox: BBox::new(x, y, w, h), score }
+            }));
+            dets.sort_by_key(|d| d.frame);
+            let base = TrackerConfig::default();
+            let cfg = match kind {
+                0 => base,
+                1 => TrackerConfig { iou_thresh: 0.6, hold: 15, ..base },
+                2 => TrackerConfig { linking: Linking::Search, ..base },
+                3 => TrackerConfig { linking: Linking::LinksSearch, extend: 6, min_len: 1, ..base },
+                _ => TrackerConfig { linking: Linking::None, smooth: 0, ..base },
+            };
+            let seq = Sequence {
+                detections: &dets,
+                first: 1,
+                last: len,
+                image: image.then_some((1280.0, 720.0)),
+                embeddings: None,
+                camera: None,
+            };
+            let motion = crate::motion::ConstantVelocity { frames: 5 };
+            let linear = crate::linear::LinearCost {
+                model: LinearModel {
+                    mean: vec![0.0; crate::linear::N_FEATURES],
+                    std: vec![1.0; crate::linear::N_FEATURES],
+                    weights: (0..crate::linear::N_FEATURES)
+                        .map(|k| if k % 3 == 0 { -1.0 } else { 0.2 })
+                        .collect(),
+                    bias: 1.0,
+                    jitter_power: 0.5,
+                },
+                cfg: cfg.clone(),
+            };
+            let out = track(&seq, &cfg, &linear, &motion, None).unwrap();
+            let mut keys = std::collections::HashSet::new();
+            for r in &out.records {
+                let b = r.bbox;
+                proptest::prop_assert!((1..=len).contains(&r.frame), "frame {}", r.frame);
+                proptest::prop_assert!(
+                    [b.x, b.y, b.w, b.h, r.score].iter().all(|v| v.is_finite()) && b.w > 0.0 && b.h > 0.0,
+                    "{r:?}"
+                );
+                proptest::prop_assert!(keys.insert((r.frame, r.id)), "two boxes of {} in frame {}", r.id, r.frame);
+            }
+            let again = track(&seq, &cfg, &linear, &motion, None).unwrap();
+            proptest::prop_assert_eq!(&out.records, &again.records);
+            let motion_cost = crate::cost::MotionCost { cfg: cfg.clone() };
+            proptest::prop_assert!(track(&seq, &cfg, &motion_cost, &motion, None).is_ok());
+        }
+    }
+
     #[test]
     fn long_empty_stretches_split_the_frames_into_windows() {
         // max(max_gap 90, reunite_gap 450) + 2 x max(extend 2, hold 15) + 1 = 481.
