@@ -198,14 +198,23 @@ fn load_roots(
     for root in roots {
         seqs.extend(tnt_mot::discover(root, None)?);
     }
-    // Frame selections that do not fit a sequence stop the run before anything is read.
-    for s in &seqs {
-        for (flag, sel) in [("--frames", a.frames), ("--val-frames", a.val_frames)] {
+    check_frames(
+        &seqs,
+        &[("--frames", a.frames), ("--val-frames", a.val_frames)],
+    )?;
+    load_seqs(seqs, &a.det, cfg, a.app.no_cache)
+}
+
+/// Fails, naming the sequence and the flag, when a frame selection does not fit a sequence: a
+/// run stops before it reads anything.
+pub(crate) fn check_frames(seqs: &[tnt_mot::SeqDir], sels: &[(&str, FrameSel)]) -> Result<()> {
+    for s in seqs {
+        for (flag, sel) in sels {
             sel.resolve(s.info.seq_length)
                 .with_context(|| format!("{}: {flag} {sel}", s.dir.display()))?;
         }
     }
-    load_seqs(seqs, &a.det, cfg, a.app.no_cache)
+    Ok(())
 }
 
 /// Reads the ground truth, the detections (`det`, relative to each sequence folder) and the

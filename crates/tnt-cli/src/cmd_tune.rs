@@ -320,11 +320,7 @@ pub fn run(a: TuneArgs) -> Result<()> {
     if seqs.is_empty() {
         bail!("no sequences found");
     }
-    for s in &seqs {
-        a.frames
-            .resolve(s.info.seq_length)
-            .with_context(|| format!("{}: --frames {}", s.dir.display(), a.frames))?;
-    }
+    crate::cmd_train::check_frames(&seqs, &[("--frames", a.frames)])?;
     if a.refit && seqs.len() < 2 {
         bail!("--refit leaves one sequence out: it needs at least two sequences");
     }
