@@ -45,26 +45,18 @@ fn key(frames: &[PathBuf], boxes: &[Vec<BBox>], opts: &MotionOptions) -> Result<
 /// Fails when the frame `first` is not the size `seqinfo.ini` gives (where it gives one): the
 /// detections are in those pixels. (The estimates check that every frame has one size.)
 fn check_frame_size(seq: &SeqDir, first: &Path) -> Result<()> {
-    let Ok(want) = seq.info.image_size() else {
+    if seq.info.image_size().is_err() {
         return Ok(());
-    };
+    }
     let size = image::ImageReader::open(first)
         .and_then(|r| r.with_guessed_format())
         .map_err(anyhow::Error::from)
         .and_then(|r| Ok(r.into_dimensions()?))
         .with_context(|| format!("{}: cannot read frame", first.display()))?;
-    if size != want {
-        anyhow::bail!(
-            "{}: the frame is {}x{}, but {} gives imWidth={} imHeight={} (the detections' pixels)",
-            first.display(),
-            size.0,
-            size.1,
-            seq.info.path.display(),
-            want.0,
-            want.1
-        );
+    match seq.info.frame_size_mismatch(size) {
+        Some(why) => anyhow::bail!("{}: {why}", first.display()),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// The detection boxes of each frame `1..=len` (index 0 = frame 1), to keep features off people.

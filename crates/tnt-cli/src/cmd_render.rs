@@ -168,6 +168,13 @@ fn is_video(p: &Path) -> bool {
 }
 
 fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
+    if !is_video(out) && crate::cmd_import::is_video(out) {
+        bail!(
+            "{}: tnt render writes H.264 video as .{}; or give --out a folder for JPEG frames",
+            out.display(),
+            VIDEO_EXTS.join(", .")
+        );
+    }
     let parent = tnt_mot::records::folder_of(out);
     tnt_mot::records::create_dir(parent)?;
     let name = out
@@ -176,13 +183,6 @@ fn open_sink(out: &Path, w: usize, h: usize, fps: f64) -> Result<Sink> {
         .to_string_lossy()
         .into_owned();
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    if !is_video(out) && crate::cmd_import::is_video(out) {
-        bail!(
-            "{}: tnt render writes H.264 video as .{}; or give --out a folder for JPEG frames",
-            out.display(),
-            VIDEO_EXTS.join(", .")
-        );
-    }
     if is_video(out) {
         let tmp = tmp.with_extension(out.extension().unwrap_or_default());
         let child = Command::new("ffmpeg")

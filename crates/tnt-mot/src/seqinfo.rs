@@ -83,7 +83,6 @@ impl SeqInfo {
                     i + 1
                 )));
             }
-            seen.push((lower, i + 1));
             let num = |what: &str| -> Result<f64> {
                 value
                     .parse::<f64>()
@@ -101,7 +100,7 @@ impl SeqInfo {
                 }
                 Ok(v as u32)
             };
-            match seen.last().map_or("", |(k, _)| k.as_str()) {
+            match lower.as_str() {
                 "name" => info.name = value.to_string(),
                 "seqlength" => {
                     info.seq_length = positive_int("seqLength")?;
@@ -128,6 +127,7 @@ impl SeqInfo {
                 "imext" => info.im_ext = value.to_string(),
                 _ => {}
             }
+            seen.push((lower, i + 1));
         }
         if !have_len {
             return Err(err("missing required key `seqLength` in [Sequence]".into()));
@@ -136,6 +136,22 @@ impl SeqInfo {
             return Err(err("missing key `name` in [Sequence]".into()));
         }
         Ok(info)
+    }
+
+    /// Why a frame of `size` pixels does not fit this sequence (its detections are in the
+    /// pixels `imWidth` x `imHeight` give), or None when it fits or the size is not given.
+    pub fn frame_size_mismatch(&self, size: (u32, u32)) -> Option<String> {
+        let want = self.image_size().ok()?;
+        (size != want).then(|| {
+            format!(
+                "the frame is {}x{}, but {} gives imWidth={} imHeight={} (the detections' pixels)",
+                size.0,
+                size.1,
+                self.path.display(),
+                want.0,
+                want.1
+            )
+        })
     }
 
     /// Image size `(width, height)`, or an error naming the missing key.
@@ -186,6 +202,12 @@ mod tests {
         assert_eq!(i.name, "MOT17-02-FRCNN");
         assert_eq!(i.seq_length, 600);
         assert_eq!(i.image_size().unwrap(), (1920, 1080));
+        assert_eq!(i.frame_size_mismatch((1920, 1080)), None);
+        let why = i.frame_size_mismatch((640, 480)).unwrap();
+        assert!(
+            why.starts_with("the frame is 640x480, but x/seqinfo.ini gives imWidth=1920"),
+            "{why}"
+        );
     }
 
     #[test]

@@ -233,16 +233,8 @@ impl Embedder {
                     let (w, h, rgb) = decode(&path)?;
                     // Boxes are in seqinfo.ini's pixels: a frame of another size would crop
                     // the wrong places.
-                    if let Ok((sw, sh)) = seq.info.image_size() {
-                        if (w, h) != (sw, sh) {
-                            return Err(ReidError::Image {
-                                path,
-                                reason: format!(
-                                    "it is {w}x{h}, but seqinfo.ini gives imWidth={sw} \
-                                     imHeight={sh}"
-                                ),
-                            });
-                        }
+                    if let Some(reason) = seq.info.frame_size_mismatch((w, h)) {
+                        return Err(ReidError::FrameSize { path, reason });
                     }
                     let mut c = vec![0.0f32; idx.len() * CROP_LEN];
                     for (slot, &i) in c.chunks_exact_mut(CROP_LEN).zip(idx) {

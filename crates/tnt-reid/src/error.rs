@@ -60,6 +60,14 @@ pub enum ReidError {
         /// Decoder message.
         reason: String,
     },
+    /// A frame image is not the size its `seqinfo.ini` gives.
+    #[error("{path}: {reason}")]
+    FrameSize {
+        /// The image file.
+        path: PathBuf,
+        /// The two sizes.
+        reason: String,
+    },
     /// An embedding cache file is damaged.
     #[error("{path}: damaged embedding cache ({reason}); delete it to recompute")]
     Cache {
