@@ -35,7 +35,8 @@ pub struct EvalArgs {
     #[arg(long)]
     pub gt: PathBuf,
     /// A tracker result folder with `<SEQ>.txt` per sequence, or one result file when one sequence
-    /// is scored; repeat to score several at once.
+    /// is scored; repeat to score several at once. Each is named by its folder (a file by its
+    /// stem); two of one name are told apart by their parent folders (`runA/out`, `runB/out`).
     #[arg(long, required = true, num_args = 1..)]
     pub tracker: Vec<PathBuf>,
     /// Benchmark rules: MOT17 (also MOT16), MOT20 or MOT15 [default: from the gt layout].
@@ -172,6 +173,19 @@ pub fn run(a: EvalArgs) -> Result<()> {
         }
         if !t.is_dir() && !t.is_file() {
             bail!("{}: tracker folder or file not found", t.display());
+        }
+    }
+    for (i, t) in a.tracker.iter().enumerate() {
+        let same = |u: &PathBuf| match (std::fs::canonicalize(t), std::fs::canonicalize(u)) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => t == u,
+        };
+        if let Some(u) = a.tracker[..i].iter().find(|u| same(u)) {
+            bail!(
+                "--tracker {} and --tracker {} are one tracker; give each result once",
+                u.display(),
+                t.display()
+            );
         }
     }
     tracing::info!(
@@ -312,13 +326,17 @@ fn write_timelines(
     results: &[tnt_mot::TrackerResult],
 ) -> Result<()> {
     use crate::timeline_plot::IndexCell;
+    use crate::trackeval_files::folder_name;
     crate::trackeval_files::distinct_names(results, "the timelines")?;
     let Some((base, rest)) = results.split_first() else {
         return Ok(());
     };
     for r in rest {
         let sub = comparison_dir(&r.tracker, &base.tracker);
-        if results.iter().any(|t| t.tracker == sub) {
+        if results
+            .iter()
+            .any(|t| folder_name(&t.tracker) == folder_name(&sub))
+        {
             bail!(
                 "--timeline: a tracker is named {sub}, the folder of {} against {}; rename it",
                 r.tracker,
@@ -338,6 +356,7 @@ fn write_timelines(
         .collect();
     let mut columns = Vec::new();
     let write = |sub: &str, seq: &str, svg: String| -> Result<String> {
+        let sub = folder_name(sub);
         let href = format!("{sub}/{seq}.svg");
         let p = dir.join(sub).join(format!("{seq}.svg"));
         tnt_mot::records::write_atomic(&p, svg.as_bytes())
@@ -362,7 +381,7 @@ fn write_timelines(
         eprintln!(
             "wrote {} identity timelines to {}",
             gts.len(),
-            dir.join(&r.tracker).display()
+            dir.join(folder_name(&r.tracker)).display()
         );
     }
     // Each tracker after the first against the first, box by box.

@@ -191,15 +191,26 @@ pub fn detailed_csv(r: &TrackerResult) -> String {
     out
 }
 
-/// Refuses two trackers of one name, whose files (`what`) would go to one folder.
+/// The folder of a tracker's files under an output folder: its name, with the `/` that
+/// joins the parent folders of two trackers of one basename ([`tnt_mot::tracker_labels`]) as `_`.
+pub(crate) fn folder_name(tracker: &str) -> String {
+    tracker.replace(['/', '\\'], "_")
+}
+
+/// Refuses two trackers whose files (`what`) would go to one folder ([`folder_name`]).
 pub(crate) fn distinct_names(results: &[TrackerResult], what: &str) -> Result<()> {
-    let mut names: Vec<&str> = results.iter().map(|r| r.tracker.as_str()).collect();
+    let mut names: Vec<(String, &str)> = results
+        .iter()
+        .map(|r| (folder_name(&r.tracker), r.tracker.as_str()))
+        .collect();
     names.sort_unstable();
-    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+    if let Some(w) = names.windows(2).find(|w| w[0].0 == w[1].0) {
         bail!(
-            "two trackers are named `{}`: {what} go to one folder per tracker name, so give the \
-             result folders different names",
-            w[0]
+            "the trackers `{}` and `{}`: {what} would go to one folder, `{}`, so give the result \
+             folders different names",
+            w[0].1,
+            w[1].1,
+            w[0].0
         );
     }
     Ok(())
@@ -212,7 +223,7 @@ pub fn write_all(dir: &Path, results: &[TrackerResult]) -> Result<Vec<PathBuf>> 
     distinct_names(results, "TrackEval's files")?;
     let mut written = Vec::new();
     for r in results {
-        let folder = dir.join(&r.tracker);
+        let folder = dir.join(folder_name(&r.tracker));
         for (file, text) in [
             ("pedestrian_summary.txt", summary_txt(r)),
             ("pedestrian_detailed.csv", detailed_csv(r)),

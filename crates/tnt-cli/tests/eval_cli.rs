@@ -274,15 +274,94 @@ fn trackeval_files_are_written_as_trackeval_writes_them() {
             );
         }
     }
-    // Two trackers of one name would share a folder: refused, naming the name.
+    // One tracker given twice is refused, naming both arguments.
     let err = common::failure_stderr(
         eval(&shared().join("MOT17/train"), &fixtures.join("sort"))
             .arg("--tracker")
-            .arg(fixtures.join("sort"))
+            .arg(fixtures.join("../trackers/sort/"))
             .arg("--trackeval-out")
             .arg(&out),
     );
-    assert!(err.contains("two trackers are named `sort`"), "{err}");
+    assert!(
+        err.contains("are one tracker; give each result once"),
+        "{err}"
+    );
+    assert!(err.contains("trackers/sort/"), "{err}");
+}
+
+#[test]
+fn trackers_of_one_folder_name_are_told_apart_by_their_parents() {
+    // Two runs that both wrote `out/`: every report names them by their parent folders, and their
+    // files go to two folders, where the table once showed two rows named `out` and JSON kept one.
+    let fixtures =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tnt-mot/tests/data/trackers");
+    let dir = tempfile::tempdir().unwrap();
+    let copy = |from: &str, to: &std::path::Path| {
+        std::fs::create_dir_all(to).unwrap();
+        for e in std::fs::read_dir(fixtures.join(from)).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    };
+    let (a, b) = (dir.path().join("runA/out"), dir.path().join("runB/out"));
+    copy("sort", &a);
+    copy("bytetrack", &b);
+    let gt = shared().join("MOT15/train/PETS09-S2L1");
+    let json = |t: &[&std::path::Path]| -> Value {
+        let mut c = eval(&gt, t[0]);
+        for u in &t[1..] {
+            c.arg("--tracker").arg(u);
+        }
+        serde_json::from_slice(
+            &c.args(["--format", "json"])
+                .assert()
+                .success()
+                .get_output()
+                .stdout,
+        )
+        .unwrap()
+    };
+    let both = json(&[&a, &b]);
+    let sort = json(&[&fixtures.join("sort")]);
+    let byte = json(&[&fixtures.join("bytetrack")]);
+    assert_eq!(both["trackers"]["runA/out"], sort, "{both}");
+    assert_eq!(both["trackers"]["runB/out"], byte, "{both}");
+    assert_ne!(sort, byte);
+    // Names grow only as far as they must: a third tracker named `x` stays `x`.
+    let c = dir.path().join("x");
+    copy("sort", &c);
+    let three = json(&[&a, &b, &c])["trackers"].clone();
+    assert!(
+        three.get("runA/out").is_some() && three.get("x").is_some(),
+        "{three}"
+    );
+    // The table's rows, TrackEval's files and the timelines take the names too.
+    let out = dir.path().join("files");
+    let pics = dir.path().join("pics");
+    let table = eval(&gt, &a)
+        .arg("--tracker")
+        .arg(&b)
+        .arg("--trackeval-out")
+        .arg(&out)
+        .arg("--timeline")
+        .arg(&pics)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let table = String::from_utf8(table).unwrap();
+    assert!(
+        table.contains("runA/out") && table.contains("runB/out"),
+        "{table}"
+    );
+    for t in ["runA_out", "runB_out"] {
+        assert!(out.join(t).join("pedestrian_summary.txt").is_file(), "{t}");
+        assert!(pics.join(t).join("PETS09-S2L1.svg").is_file(), "{t}");
+    }
+    assert!(pics.join("runB_out-vs-runA_out/PETS09-S2L1.svg").is_file());
+    let index = std::fs::read_to_string(pics.join("index.html")).unwrap();
+    assert!(index.contains("runB/out against runA/out"), "{index}");
 }
 
 #[test]

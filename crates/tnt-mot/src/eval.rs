@@ -1,6 +1,7 @@
 //! Scoring trackers against ground truth: loading, frame selection, preprocessing and every metric,
 //! parallel over sequences and trackers.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
@@ -154,7 +155,7 @@ pub struct SeqResult {
 /// The result of one tracker over a set of sequences.
 #[derive(Debug, Clone)]
 pub struct TrackerResult {
-    /// Tracker name (its folder name).
+    /// Tracker name ([`tracker_labels`]: its folder's name, with parents where two share it).
     pub tracker: String,
     /// Per sequence, in the order given.
     pub sequences: Vec<SeqResult>,
@@ -393,13 +394,13 @@ pub fn evaluate(
     let per_tracker = score_pairs(gts, trackers, progress, |gt, file| {
         eval_sequence(gt, file, opts)
     })?;
-    Ok(trackers
-        .iter()
+    Ok(tracker_labels(trackers)
+        .into_iter()
         .zip(per_tracker)
-        .map(|(dir, sequences)| {
+        .map(|(tracker, sequences)| {
             let all: Vec<Metrics> = sequences.iter().map(|s| s.metrics.clone()).collect();
             TrackerResult {
-                tracker: tracker_name(dir),
+                tracker,
                 combined: Metrics::combine(&all),
                 sequences,
             }
@@ -410,7 +411,7 @@ pub fn evaluate(
 /// One tracker's py-motmetrics counts per sequence (in the order given) and overall.
 #[derive(Debug, Clone)]
 pub struct MmTrackerResult {
-    /// Tracker name (its folder name).
+    /// Tracker name ([`tracker_labels`]: its folder's name, with parents where two share it).
     pub tracker: String,
     /// (sequence name, its counts).
     pub sequences: Vec<(String, MmCounts)>,
@@ -434,24 +435,79 @@ pub fn evaluate_motmetrics(
             crate::motmetrics::eval_sequence(&g, &trk),
         ))
     })?;
-    Ok(trackers
-        .iter()
+    Ok(tracker_labels(trackers)
+        .into_iter()
         .zip(per_tracker)
-        .map(|(dir, sequences)| MmTrackerResult {
-            tracker: tracker_name(dir),
+        .map(|(tracker, sequences)| MmTrackerResult {
+            tracker,
             combined: MmCounts::combine(sequences.iter().map(|(_, c)| c)),
             sequences,
         })
         .collect())
 }
 
-/// A tracker's name in reports: its folder's name, or a result file's stem.
-fn tracker_name(dir: &Path) -> String {
-    dir.file_name()
-        .filter(|_| dir.is_dir())
-        .or_else(|| dir.file_stem())
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| dir.display().to_string())
+/// The trackers' names in reports, one per path and in its order: each folder's name (a result
+/// file's stem), lengthened by its parent folders (`runA/out`, `runB/out`) until no two trackers
+/// share one. A path given twice keeps one name and gets ` (2)`, ` (3)`, ... after it.
+pub fn tracker_labels(trackers: &[PathBuf]) -> Vec<String> {
+    // Each path's components from its last one backwards, the last one a file's stem.
+    let parts: Vec<Vec<String>> = trackers
+        .iter()
+        .map(|t| {
+            let full = std::fs::canonicalize(t).unwrap_or_else(|_| t.clone());
+            let mut names: Vec<String> = full
+                .components()
+                .filter_map(|c| match c {
+                    std::path::Component::Normal(n) => Some(n.to_string_lossy().into_owned()),
+                    _ => None,
+                })
+                .collect();
+            if let (Some(last), false) = (names.last_mut(), full.is_dir()) {
+                if let Some(stem) = Path::new(last.as_str()).file_stem() {
+                    *last = stem.to_string_lossy().into_owned();
+                }
+            }
+            if names.is_empty() {
+                names.push(t.display().to_string());
+            }
+            names.reverse();
+            names
+        })
+        .collect();
+    let label = |i: usize, k: usize| {
+        let p = &parts[i];
+        let mut l: Vec<&str> = p[..k.min(p.len())].iter().map(String::as_str).collect();
+        l.reverse();
+        l.join("/")
+    };
+    let mut depth = vec![1usize; trackers.len()];
+    loop {
+        let labels: Vec<String> = (0..trackers.len()).map(|i| label(i, depth[i])).collect();
+        let mut grew = false;
+        for i in 0..trackers.len() {
+            let shared =
+                (0..trackers.len()).any(|j| labels[j] == labels[i] && parts[j] != parts[i]);
+            if shared && depth[i] < parts[i].len() {
+                depth[i] += 1;
+                grew = true;
+            }
+        }
+        if !grew {
+            let mut seen: HashMap<String, usize> = HashMap::new();
+            return labels
+                .into_iter()
+                .map(|l| {
+                    let n = seen.entry(l.clone()).or_insert(0);
+                    *n += 1;
+                    if *n == 1 {
+                        l
+                    } else {
+                        format!("{l} ({n})")
+                    }
+                })
+                .collect();
+        }
+    }
 }
 
 /// Loads the ground truth of several sequences in parallel.
@@ -467,4 +523,27 @@ pub fn load_all_detections(gts: &mut [GtSeq], det: &Path, opts: &EvalOptions) ->
         g.load_detections(det, opts)
             .map_err(|e| MotError::Invalid(format!("the detections of {}: {e}", g.seq.name())))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_grow_by_parent_folders_until_they_differ() {
+        let l = |ps: &[&str]| tracker_labels(&ps.iter().map(PathBuf::from).collect::<Vec<_>>());
+        // Files (these do not exist, so they are taken as written) are named by their stems.
+        assert_eq!(l(&["a/res.txt", "b/res.txt"]), ["a/res", "b/res"]);
+        assert_eq!(
+            l(&["r/a/res.txt", "s/a/res.txt", "t.txt"]),
+            ["r/a/res", "s/a/res", "t"]
+        );
+        assert_eq!(
+            l(&["x/out.txt", "y/out.txt", "y/z.txt"]),
+            ["x/out", "y/out", "z"]
+        );
+        // A path given twice keeps its name, numbered; one alone is its stem.
+        assert_eq!(l(&["a/res.txt", "a/res.txt"]), ["res", "res (2)"]);
+        assert_eq!(l(&["res.txt"]), ["res"]);
+    }
 }

@@ -18,7 +18,7 @@ mod text;
 
 pub use benchmark::{discover, read_seqmap, FrameSel, SeqDir};
 pub use error::{LineError, MotError, Result};
-pub use eval::{evaluate, EvalOptions, GtSeq, Numbering, SeqResult, TrackerResult};
+pub use eval::{evaluate, tracker_labels, EvalOptions, GtSeq, Numbering, SeqResult, TrackerResult};
 pub use metrics::{Benchmark, Metrics, Value};
 pub use records::{BBox, Detection, GtLayout, GtRecord, TrackRecord};
 pub use seqinfo::SeqInfo;
