@@ -260,6 +260,19 @@ pub(crate) fn load_seqs(
         .collect()
 }
 
+/// The augmentation of `rounds` edge rounds per sequence (the rest as [`EdgeAugment`]'s default).
+fn augment(rounds: usize) -> EdgeAugment {
+    EdgeAugment {
+        rounds,
+        ..Default::default()
+    }
+}
+
+/// The random stream of the edge rounds of the `k`-th sequence given to [`edge_pool`].
+fn round_rng(seed: u64, k: usize) -> Rng {
+    Rng::new(seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15))
+}
+
 /// Labelled tracker edges of every sequence's `frames`, `rounds` generation rounds each.
 fn edge_pool<D: Borrow<SeqData> + Sync>(
     data: &[D],
@@ -269,17 +282,14 @@ fn edge_pool<D: Borrow<SeqData> + Sync>(
     seed: u64,
 ) -> Result<EdgePool> {
     use rayon::prelude::*;
-    let aug = EdgeAugment {
-        rounds,
-        ..Default::default()
-    };
+    let aug = augment(rounds);
     let per_seq: Vec<Result<Vec<EdgeRound>>> = data
         .par_iter()
         .enumerate()
         .map(|(k, s)| {
             let s = s.borrow();
             let range = frames.resolve(s.len)?;
-            let mut rng = Rng::new(seed ^ (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+            let mut rng = round_rng(seed, k);
             Ok((0..aug.rounds.max(1))
                 .map(|r| {
                     edge_round(
@@ -530,16 +540,17 @@ fn run_appearance(
         .app
         .setup(&seqs)?
         .context("--arch appearance needs sequences with frame images and a re-ID model")?;
-    // The model reads the embeddings of its edges' tracklets alone. Unjittered (one edge round,
-    // and the held-out edges), those are made of the detections that pass the filtering; jittered
-    // boxes may pass where the originals did not, so more rounds embed every detection.
-    let training_kept = (a.edge_rounds <= 1).then_some(cfg);
-    for d in data.iter_mut() {
-        d.emb = embed(a, &app, d, false, &read_frames(a, false), training_kept)?;
+    // The model reads the embeddings of its edges' tracklets alone: of the detections that pass
+    // the filtering, in each edge round as it drops and jitters them (the held-out edges are
+    // unjittered). The sequences without frame images are left out first, so that each one's
+    // rounds are drawn here as `edge_pool` will draw them.
+    data.retain(|d| tnt_reid::has_images(&d.seq));
+    for (k, d) in data.iter_mut().enumerate() {
+        let reads = Reads::Rounds(cfg, k);
+        d.emb = embed(a, &app, d, false, &read_frames(a, false), reads)?;
     }
-    data.retain(|d| d.emb.is_some());
     if let Some(val) = held_out.as_mut() {
-        embed_held_out(a, &app, val, Some(cfg))?;
+        embed_held_out(a, &app, val, Reads::Kept(cfg))?;
     }
     let base = crate::nn::linear_model(a.base_model.as_deref(), crate::settings::Preset::Default)?;
     let model = fit_edge_model(
@@ -579,18 +590,31 @@ fn read_frames(a: &TrainArgs, held_out: bool) -> Vec<FrameSel> {
     }
 }
 
+/// Which of a sequence's boxes [`embed`] computes the embeddings of, in the frames it is given.
+#[derive(Clone, Copy)]
+enum Reads<'a> {
+    /// Every box of those frames.
+    Frames,
+    /// The detections that pass `tnt track`'s filtering with these settings
+    /// ([`tnt_track::pipeline::used_detections`]): what the clean (unjittered) tracklets of
+    /// those frames are made of.
+    Kept(&'a tnt_track::TrackerConfig),
+    /// Those of [`Reads::Kept`], and in the training frames (`--frames`) those that pass the
+    /// filtering in any of the `--edge-rounds` rounds of the `k`-th training sequence as the
+    /// rounds drop and jitter them ([`tnt_track::edges::rounds_used_detections`]).
+    Rounds(&'a tnt_track::TrackerConfig, usize),
+}
+
 /// The re-ID embeddings of a sequence's detections (`gt` false) or gt boxes (`gt` true) in the
-/// frames `sels`, zeros elsewhere: only the rows an appearance model reads are computed. With
-/// `kept`, of the detections only those that pass `tnt track`'s filtering with these settings
-/// ([`tnt_track::pipeline::used_detections`]): what the clean (unjittered) tracklets of those
-/// frames are made of. `None` without frame images.
+/// frames `sels`, zeros elsewhere: only the rows an appearance model reads ([`Reads`]; the gt
+/// boxes always all of them) are computed. `None` without frame images.
 fn embed(
     a: &TrainArgs,
     app: &crate::appearance::Appearance,
     s: &SeqData,
     gt: bool,
     sels: &[FrameSel],
-    kept: Option<&tnt_track::TrackerConfig>,
+    reads: Reads,
 ) -> Result<Option<tnt_track::appearance::Embeddings>> {
     let ranges = sels
         .iter()
@@ -611,31 +635,47 @@ fn embed(
     } else {
         (s.seq.dir.join(&a.det), &s.dets[..])
     };
-    let needed: Vec<bool> = match kept.filter(|_| !gt) {
-        Some(cfg) => {
+    let needed: Vec<bool> = match (reads, gt) {
+        (Reads::Frames, _) | (_, true) => dets.iter().map(|d| wanted(d.frame)).collect(),
+        (Reads::Kept(cfg) | Reads::Rounds(cfg, _), false) => {
             let mut m = vec![false; dets.len()];
+            let mut add = |used: Vec<bool>| m.iter_mut().zip(used).for_each(|(m, u)| *m |= u);
             for &(lo, hi) in &ranges {
-                let used = tnt_track::pipeline::used_detections(dets, lo, hi, Some(s.image), cfg);
-                m.iter_mut().zip(used).for_each(|(m, u)| *m |= u);
+                add(tnt_track::pipeline::used_detections(
+                    dets,
+                    lo,
+                    hi,
+                    Some(s.image),
+                    cfg,
+                ));
+            }
+            if let Reads::Rounds(_, k) = reads {
+                add(tnt_track::edges::rounds_used_detections(
+                    dets,
+                    a.frames.resolve(s.len)?,
+                    s.image,
+                    cfg,
+                    &augment(a.edge_rounds),
+                    &mut round_rng(a.seed, k),
+                ));
             }
             m
         }
-        None => dets.iter().map(|d| wanted(d.frame)).collect(),
     };
     app.sequence(&s.seq, &path, dets, Some(&needed))
 }
 
-/// The `--val-data` sequences' detection embeddings (their --val-frames; with `kept`, only those
-/// that pass the filtering, as in [`embed`]), for an appearance model: it validates on real
-/// embeddings only, so a sequence without frame images is an error that names it.
+/// The `--val-data` sequences' detection embeddings (their --val-frames, the boxes `reads`
+/// names), for an appearance model: it validates on real embeddings only, so a sequence without
+/// frame images is an error that names it.
 fn embed_held_out(
     a: &TrainArgs,
     app: &crate::appearance::Appearance,
     val: &mut [SeqData],
-    kept: Option<&tnt_track::TrackerConfig>,
+    reads: Reads,
 ) -> Result<()> {
     for s in val.iter_mut() {
-        s.emb = embed(a, app, s, false, &read_frames(a, true), kept)?;
+        s.emb = embed(a, app, s, false, &read_frames(a, true), reads)?;
         s.emb.as_ref().context("checked by need_images")?;
     }
     Ok(())
@@ -677,8 +717,8 @@ fn attach_appearance(
     let mut gt_emb = Vec::new();
     let frames = read_frames(a, false);
     for s in data.iter_mut() {
-        s.emb = embed(a, &app, s, false, &frames, None)?;
-        gt_emb.push(embed(a, &app, s, true, &frames, None)?);
+        s.emb = embed(a, &app, s, false, &frames, Reads::Frames)?;
+        gt_emb.push(embed(a, &app, s, true, &frames, Reads::Frames)?);
     }
     let (mut real, mut other) = (Vec::new(), Vec::new());
     let mut real_emb = Vec::new();
@@ -762,9 +802,9 @@ fn attach_appearance(
         data.extend(other);
     }
     if let Some(val) = held_out {
-        embed_held_out(a, &app, val, None)?;
+        embed_held_out(a, &app, val, Reads::Frames)?;
         for s in val.iter_mut() {
-            let gt = embed(a, &app, s, true, &read_frames(a, true), None)?
+            let gt = embed(a, &app, s, true, &read_frames(a, true), Reads::Frames)?
                 .context("embeddings of the gt boxes")?;
             let det = s.emb.as_ref().context("embeddings present")?;
             s.gt_rows = vec![rows(&gt)?];

@@ -124,6 +124,72 @@ pub struct EdgeRound {
     pub jitter: f64,
 }
 
+/// The detections of frames `first..=last` that edge round `round` works on, in frame numbers
+/// local to the window (its first frame is 1), with their indices into `dets`: round 0 takes them
+/// all as they are; a later one drops a random fraction (up to `aug.max_drop`) and jitters the
+/// rest by `aug.jitter` of their size. All of [`edge_round`]'s randomness is drawn here.
+pub fn round_detections(
+    dets: &[Detection],
+    (first, last): (u32, u32),
+    aug: &EdgeAugment,
+    rng: &mut Rng,
+    round: usize,
+) -> (Vec<usize>, Vec<Detection>) {
+    let drop = if round == 0 {
+        0.0
+    } else {
+        rng.range(0.0, aug.max_drop)
+    };
+    let jitter = if round == 0 { 0.0 } else { aug.jitter };
+    let mut idx = Vec::new();
+    let mut local = Vec::new();
+    let (all_idx, all) = local_window(dets, first, last);
+    for (i, mut d) in all_idx.into_iter().zip(all) {
+        if drop > 0.0 && rng.chance(drop) {
+            continue;
+        }
+        if jitter > 0.0 {
+            let b = d.bbox;
+            d.bbox = BBox::new(
+                b.x + rng.normal() * jitter * b.w,
+                b.y + rng.normal() * jitter * b.h,
+                (b.w * (1.0 + rng.normal() * jitter)).max(1.0),
+                (b.h * (1.0 + rng.normal() * jitter)).max(1.0),
+            );
+        }
+        idx.push(i);
+        local.push(d);
+    }
+    (idx, local)
+}
+
+/// Which of `dets` the edge rounds `0..aug.rounds` (at least one) of frames `first..=last` read
+/// the embeddings of, when [`edge_round`] makes them one after another with `rng` as it is
+/// here: in each round, the detections that pass `tnt track`'s filtering
+/// ([`crate::pipeline::used_detections`]) as that round drops and jitters them. No other
+/// detection's embedding is looked at, so only these need computing.
+pub fn rounds_used_detections(
+    dets: &[Detection],
+    (first, last): (u32, u32),
+    image: (f64, f64),
+    cfg: &TrackerConfig,
+    aug: &EdgeAugment,
+    rng: &mut Rng,
+) -> Vec<bool> {
+    let mut used = vec![false; dets.len()];
+    if first > last {
+        return used;
+    }
+    for round in 0..aug.rounds.max(1) {
+        let (idx, local) = round_detections(dets, (first, last), aug, rng, round);
+        let kept = crate::pipeline::used_detections(&local, 1, last + 1 - first, Some(image), cfg);
+        for (i, k) in idx.into_iter().zip(kept) {
+            used[i] |= k;
+        }
+    }
+    used
+}
+
 /// Generates tracklets from `dets` (frames `first..=last`, renumbered from 1) with `cfg`, after the
 /// round's augmentation, builds the graph and labels its edges with `gt` (same frames). With
 /// `emb` (one row per entry of `dets`) the frame-to-frame links are gated by appearance as in
@@ -146,32 +212,7 @@ pub fn edge_round(
     round: usize,
 ) -> EdgeRound {
     let len = last + 1 - first;
-    let drop = if round == 0 {
-        0.0
-    } else {
-        rng.range(0.0, aug.max_drop)
-    };
-    let jitter = if round == 0 { 0.0 } else { aug.jitter };
-    // The round's detections (some dropped, the rest jittered) and their indices into `dets`.
-    let mut idx = Vec::new();
-    let mut local = Vec::new();
-    let (all_idx, all) = local_window(dets, first, last);
-    for (i, mut d) in all_idx.into_iter().zip(all) {
-        if drop > 0.0 && rng.chance(drop) {
-            continue;
-        }
-        if jitter > 0.0 {
-            let b = d.bbox;
-            d.bbox = BBox::new(
-                b.x + rng.normal() * jitter * b.w,
-                b.y + rng.normal() * jitter * b.h,
-                (b.w * (1.0 + rng.normal() * jitter)).max(1.0),
-                (b.h * (1.0 + rng.normal() * jitter)).max(1.0),
-            );
-        }
-        idx.push(i);
-        local.push(d);
-    }
+    let (idx, local) = round_detections(dets, (first, last), aug, rng, round);
     let local_gt = tnt_mot::records::gt_window(gt, first, last);
     let motion = ConstantVelocity {
         frames: cfg.linear_pred_frames,
@@ -302,6 +343,104 @@ mod tests {
             bbox: r.bbox,
             score: 1.0,
         }
+    }
+
+    #[test]
+    fn rounds_read_only_the_embeddings_their_mask_names() {
+        // Six walkers, a box nested in each (containment suppression), low scores, and boxes
+        // half a pixel inside the right border that jitter may pull in or push out.
+        let (w, h) = (640.0, 480.0);
+        let mut rng = Rng::new(11);
+        let mut dets = Vec::new();
+        let mut gt_rows = Vec::new();
+        for f in 1..=80u32 {
+            for p in 0..6 {
+                let b = BBox::new(20.0 + 90.0 * p as f64 + 1.5 * f as f64, 150.0, 40.0, 100.0);
+                gt_rows.push(GtRecord {
+                    frame: f,
+                    id: p as i64,
+                    bbox: b,
+                    mark: 1.0,
+                    class: tnt_mot::records::PEDESTRIAN,
+                    visibility: 1.0,
+                });
+                if rng.chance(0.9) {
+                    let score = if p == 5 { rng.range(0.0, 1.0) } else { 1.0 };
+                    dets.push(Detection {
+                        frame: f,
+                        bbox: b,
+                        score,
+                    });
+                }
+                if p == 2 {
+                    let inner = BBox::new(b.x + 4.0, b.y + 10.0, 30.0, 40.0);
+                    dets.push(Detection {
+                        frame: f,
+                        bbox: inner,
+                        score: 0.9,
+                    });
+                }
+            }
+            let edge = BBox::new(w - 0.5 - rng.range(0.0, 0.5), 300.0, 40.0, 90.0);
+            dets.push(Detection {
+                frame: f,
+                bbox: edge,
+                score: 1.0,
+            });
+        }
+        let dim = 8;
+        let emb: Vec<f32> = (0..dets.len() * dim).map(|_| rng.normal() as f32).collect();
+        let full = Embeddings::new(dim, emb.clone()).unwrap();
+        let cfg = TrackerConfig {
+            appearance_gate: 0.2,
+            det_thresh: 0.3,
+            ..Default::default()
+        };
+        let aug = EdgeAugment {
+            rounds: 6,
+            jitter: 0.02,
+            ..Default::default()
+        };
+        let (range, seed) = ((5, 75), 3);
+        let mask = rounds_used_detections(&dets, range, (w, h), &cfg, &aug, &mut Rng::new(seed));
+        let clean = crate::pipeline::used_detections(&dets, range.0, range.1, Some((w, h)), &cfg);
+        // Jitter lets some border boxes in that pass in no unjittered frame, and the mask leaves
+        // out the nested, low-scored and outside boxes.
+        assert!(clean.iter().zip(&mask).all(|(c, m)| !c || *m));
+        assert!(mask.iter().zip(&clean).any(|(m, c)| *m && !c));
+        let kept = mask.iter().filter(|&&m| m).count();
+        assert!(kept < dets.len() * 9 / 10, "{kept} of {}", dets.len());
+        // Rows outside the mask zeroed: every round comes out the same.
+        let zeroed: Vec<f32> = emb
+            .chunks(dim)
+            .zip(&mask)
+            .flat_map(|(r, &m)| r.iter().map(move |&x| if m { x } else { 0.0 }))
+            .collect();
+        let zeroed = Embeddings::new(dim, zeroed).unwrap();
+        let rounds = |e: &Embeddings| {
+            let mut rng = Rng::new(seed);
+            (0..aug.rounds)
+                .map(|r| {
+                    let er = edge_round(
+                        &dets,
+                        Some(e),
+                        None,
+                        None,
+                        &gt_rows,
+                        range,
+                        (w, h),
+                        &cfg,
+                        &aug,
+                        &mut rng,
+                        r,
+                    );
+                    (er.tracklets, er.edges, er.appearance)
+                })
+                .collect::<Vec<_>>()
+        };
+        let (a, b) = (rounds(&full), rounds(&zeroed));
+        assert!(a.iter().map(|r| r.0.len()).sum::<usize>() > 6 * aug.rounds);
+        assert_eq!(a, b);
     }
 
     #[test]
