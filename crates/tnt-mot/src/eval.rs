@@ -454,15 +454,20 @@ pub fn tracker_labels(trackers: &[PathBuf]) -> Vec<String> {
     let parts: Vec<Vec<String>> = trackers
         .iter()
         .map(|t| {
-            let full = std::fs::canonicalize(t).unwrap_or_else(|_| t.clone());
-            let mut names: Vec<String> = full
-                .components()
-                .filter_map(|c| match c {
-                    std::path::Component::Normal(n) => Some(n.to_string_lossy().into_owned()),
-                    _ => None,
-                })
-                .collect();
-            if let (Some(last), false) = (names.last_mut(), full.is_dir()) {
+            // The path as given, made absolute without following links (a link keeps its own
+            // name), `..` taken away lexically.
+            let full = std::path::absolute(t).unwrap_or_else(|_| t.clone());
+            let mut names: Vec<String> = Vec::new();
+            for c in full.components() {
+                match c {
+                    std::path::Component::Normal(n) => names.push(n.to_string_lossy().into_owned()),
+                    std::path::Component::ParentDir => {
+                        names.pop();
+                    }
+                    _ => {}
+                }
+            }
+            if let (Some(last), false) = (names.last_mut(), t.is_dir()) {
                 if let Some(stem) = Path::new(last.as_str()).file_stem() {
                     *last = stem.to_string_lossy().into_owned();
                 }
@@ -532,8 +537,9 @@ mod tests {
     #[test]
     fn labels_grow_by_parent_folders_until_they_differ() {
         let l = |ps: &[&str]| tracker_labels(&ps.iter().map(PathBuf::from).collect::<Vec<_>>());
-        // Files (these do not exist, so they are taken as written) are named by their stems.
+        // Files (these need not exist) are named by their stems.
         assert_eq!(l(&["a/res.txt", "b/res.txt"]), ["a/res", "b/res"]);
+        assert_eq!(l(&["a/res.txt", "b/../b/./res.txt"]), ["a/res", "b/res"]);
         assert_eq!(
             l(&["r/a/res.txt", "s/a/res.txt", "t.txt"]),
             ["r/a/res", "s/a/res", "t"]
@@ -545,5 +551,17 @@ mod tests {
         // A path given twice keeps its name, numbered; one alone is its stem.
         assert_eq!(l(&["a/res.txt", "a/res.txt"]), ["res", "res (2)"]);
         assert_eq!(l(&["res.txt"]), ["res"]);
+        assert_eq!(l(&["a/res.txt", "b/../a/res.txt"]), ["res", "res (2)"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_keeps_its_own_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = dir.path().join("run42/out");
+        std::fs::create_dir_all(&run).unwrap();
+        std::os::unix::fs::symlink(&run, dir.path().join("latest")).unwrap();
+        let l = tracker_labels(&[dir.path().join("latest"), dir.path().join("other/out")]);
+        assert_eq!(l, ["latest", "out"]);
     }
 }
