@@ -450,7 +450,7 @@ pub fn evaluate_motmetrics(
 /// file's stem), lengthened by its parent folders (`runA/out`, `runB/out`) until no two trackers
 /// share one. A path given twice keeps one name and gets ` (2)`, ` (3)`, ... after it.
 pub fn tracker_labels(trackers: &[PathBuf]) -> Vec<String> {
-    // Each path's components from its last one backwards, the last one a file's stem.
+    // Each path's components, the last one a file's stem.
     let parts: Vec<Vec<String>> = trackers
         .iter()
         .map(|t| {
@@ -475,16 +475,11 @@ pub fn tracker_labels(trackers: &[PathBuf]) -> Vec<String> {
             if names.is_empty() {
                 names.push(t.display().to_string());
             }
-            names.reverse();
             names
         })
         .collect();
-    let label = |i: usize, k: usize| {
-        let p = &parts[i];
-        let mut l: Vec<&str> = p[..k.min(p.len())].iter().map(String::as_str).collect();
-        l.reverse();
-        l.join("/")
-    };
+    // The last `k` components of path `i`.
+    let label = |i: usize, k: usize| parts[i][parts[i].len() - k..].join("/");
     let mut depth = vec![1usize; trackers.len()];
     loop {
         let labels: Vec<String> = (0..trackers.len()).map(|i| label(i, depth[i])).collect();
